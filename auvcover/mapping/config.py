@@ -1,0 +1,20 @@
+"""Mission section ``mapping``: the OctoMap local map."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..config import field
+
+__all__ = ["MappingConfig"]
+
+
+@dataclass(frozen=True)
+class MappingConfig:
+    resolution_m: float = field(0.2, doc="OctoMap leaf size", gt=0.0)
+    prob_hit: float = field(0.7, doc="occupancy probability of a return", gt=0.5, lt=1.0)
+    prob_miss: float = field(0.4, doc="occupancy probability of a traversed cell", gt=0.0, lt=0.5)
+    clamp_min: float = field(0.12, doc="lower clamping threshold", gt=0.0, lt=0.5)
+    clamp_max: float = field(0.97, doc="upper clamping threshold", gt=0.5, lt=1.0)
+    subsector_deg: float = field(10.0, doc="beams are inserted in sub-sectors of this angle", gt=0.0)
+    local_radius_m: float = field(30.0, doc="cells farther than this from the vehicle are dropped", gt=0.0)

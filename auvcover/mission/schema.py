@@ -1,0 +1,215 @@
+"""The ``mission.yaml`` schema (``schema: auvcover/mission/1``): load, validate, dump.
+
+A mission names the true world, embeds the plan (or a transect for vertical following) and
+holds every section the simulator, perception and control read. Sections and their defaults
+are the config dataclasses of the owning packages; this module only composes them.
+Errors name the file and the YAML key path (``mission.yaml:control.horizontal.offset_m``).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from ..config import field, from_mapping, to_mapping
+from ..control.config import ControlConfig
+from ..errors import MissionError
+from ..estimation.config import EstimationConfig
+from ..mapping.config import MappingConfig
+from ..planning.io import plan_from_mapping, plan_to_mapping
+from ..planning.types import CoveragePlan
+from ..sim.config import CurrentConfig, NavigationConfig, SonarConfig, VehicleConfig, WorldConfig
+
+__all__ = [
+    "SCHEMA",
+    "ExecutorConfig",
+    "TransectConfig",
+    "Mission",
+    "load_mission",
+    "mission_to_mapping",
+    "dump_mission",
+    "SECTIONS",
+]
+
+SCHEMA = "auvcover/mission/1"
+
+
+@dataclass(frozen=True)
+class ExecutorConfig:
+    """Task executor and simulation loop limits."""
+
+    dt_s: float = field(0.1, doc="simulation and control step", gt=0.0, le=1.0)
+    loop_timeout_s: float = field(3600.0, doc="a loop not closed after this long is abandoned", gt=0.0)
+    mission_timeout_s: float = field(14400.0, doc="the mission is aborted after this long", gt=0.0)
+    approach_timeout_s: float = field(600.0, doc="give up approaching a start point after this long", gt=0.0)
+    closure_radius_m: float = field(2.0, doc="loop closes when the vehicle returns within this distance of the start", gt=0.0)
+    closure_min_fraction: float = field(0.8, doc="…and has travelled at least this fraction of the planned loop length", gt=0.0, le=2.0)
+    waypoint_tolerance_m: float = field(0.5, doc="a transit waypoint is reached within this distance", gt=0.0)
+    laps: int = field(1, doc="laps per closed loop", ge=1)
+
+
+@dataclass(frozen=True)
+class TransectConfig:
+    """A vertical-profile transect (mission ``type: transect``), as in the paper's C-object run."""
+
+    start_ne_m: tuple[float, float] = field((0.0, 0.0), doc="start point, north and east")
+    start_depth_m: float = field(2.0, doc="depth at which the transect starts", ge=0.0)
+    heading_deg: float = field(0.0, doc="heading of the transect (0 = north)")
+    length_m: float = field(50.0, doc="the transect ends after this horizontal distance", gt=0.0)
+
+
+SECTIONS: dict[str, type] = {
+    "world": WorldConfig,
+    "vehicle": VehicleConfig,
+    "current": CurrentConfig,
+    "navigation": NavigationConfig,
+    "sonar": SonarConfig,
+    "mapping": MappingConfig,
+    "estimation": EstimationConfig,
+    "control": ControlConfig,
+    "executor": ExecutorConfig,
+    "transect": TransectConfig,
+}
+
+
+@dataclass(frozen=True, eq=False)
+class Mission:
+    """A validated mission. ``base_dir`` resolves relative paths in the file."""
+
+    name: str = "mission"
+    type: str = "coverage"
+    seed: int = 0
+    origin: np.ndarray = None  # type: ignore[assignment]  # (3,) easting, northing, elevation [m]
+    crs: str | None = None
+    plan: CoveragePlan | None = None
+    world: WorldConfig = WorldConfig()
+    vehicle: VehicleConfig = VehicleConfig()
+    current: CurrentConfig = CurrentConfig()
+    navigation: NavigationConfig = NavigationConfig()
+    sonar: SonarConfig = SonarConfig()
+    mapping: MappingConfig = MappingConfig()
+    estimation: EstimationConfig = EstimationConfig()
+    control: ControlConfig = ControlConfig()
+    executor: ExecutorConfig = ExecutorConfig()
+    transect: TransectConfig = TransectConfig()
+    base_dir: Path = Path(".")
+
+    def world_path(self) -> str:
+        """World source resolved against the mission file's folder (``builtin:`` kept)."""
+        src = self.world.source
+        if src.startswith("builtin:") or os.path.isabs(src):
+            return src
+        return str((self.base_dir / src).resolve())
+
+
+def mission_from_mapping(data: Any, *, where: str, base_dir: Path) -> Mission:
+    if not isinstance(data, dict):
+        raise MissionError("expected a YAML mapping at the top level", where=where)
+    allowed = {"schema", "name", "type", "seed", "origin", "crs", "plan", *SECTIONS}
+    for key in data:
+        if key not in allowed:
+            raise MissionError(f"unknown key; expected one of {', '.join(sorted(allowed))}", where=f"{where}:{key}")
+    schema = data.get("schema")
+    if schema != SCHEMA:
+        raise MissionError(f"expected schema: {SCHEMA}, got {schema!r}", where=f"{where}:schema")
+    mtype = data.get("type", "coverage")
+    if mtype not in ("coverage", "transect"):
+        raise MissionError(f"expected coverage or transect, got {mtype!r}", where=f"{where}:type")
+    seed = data.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise MissionError(f"expected a non-negative integer, got {seed!r}", where=f"{where}:seed")
+    origin = data.get("origin", [0.0, 0.0, 0.0])
+    try:
+        origin_arr = np.asarray(origin, dtype=float).reshape(3)
+    except (TypeError, ValueError):
+        raise MissionError("expected [easting, northing, elevation] in metres", where=f"{where}:origin") from None
+    sections = {}
+    for key, cls in SECTIONS.items():
+        try:
+            sections[key] = from_mapping(cls, data.get(key), key)
+        except MissionError as exc:
+            exc.where = f"{where}:{exc.where}" if exc.where else where
+            raise MissionError(exc.message, where=exc.where, hint=exc.hint) from None
+    plan = None
+    if mtype == "coverage":
+        if "plan" not in data:
+            raise MissionError("a coverage mission needs a plan (run `auvcover plan`)", where=f"{where}:plan")
+        try:
+            plan = plan_from_mapping(data["plan"], "plan")
+        except MissionError as exc:
+            raise MissionError(exc.message, where=f"{where}:{exc.where}") from None
+        if not plan.loops:
+            raise MissionError("the plan has no loops", where=f"{where}:plan.loops")
+    return Mission(
+        name=str(data.get("name", "mission")),
+        type=mtype,
+        seed=seed,
+        origin=origin_arr,
+        crs=data.get("crs"),
+        plan=plan,
+        base_dir=base_dir,
+        **sections,
+    )
+
+
+def load_mission(path: str | os.PathLike[str]) -> Mission:
+    """Read and validate a mission file."""
+    p = Path(path)
+    if not p.is_file():
+        raise MissionError("mission file not found", where=str(p), hint="check the path")
+    try:
+        text = p.read_text()
+    except OSError as exc:
+        raise MissionError(f"cannot read: {exc.strerror}", where=str(p)) from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"{p}:{mark.line + 1}" if mark is not None else str(p)
+        raise MissionError(f"invalid YAML: {getattr(exc, 'problem', exc)}", where=where) from None
+    if data is None:
+        raise MissionError("the file is empty", where=str(p))
+    return mission_from_mapping(data, where=str(p), base_dir=p.resolve().parent)
+
+
+def mission_to_mapping(m: Mission) -> dict[str, Any]:
+    """Plain data for ``mission.yaml`` (schema first, plan last for readability)."""
+    out: dict[str, Any] = {"schema": SCHEMA, "name": m.name, "type": m.type, "seed": m.seed}
+    origin = np.zeros(3) if m.origin is None else m.origin
+    out["origin"] = [round(float(v), 3) for v in origin]
+    out["crs"] = m.crs
+    for key in SECTIONS:
+        if key == "transect" and m.type != "transect":
+            continue
+        out[key] = to_mapping(getattr(m, key))
+    if m.plan is not None:
+        out["plan"] = plan_to_mapping(m.plan)
+    return out
+
+
+class _Dumper(yaml.SafeDumper):
+    pass
+
+
+def _repr_list(dumper: yaml.SafeDumper, data: list) -> yaml.Node:
+    # short numeric rows ([n, e] points) in flow style keep the file readable
+    flow = len(data) <= 4 and all(isinstance(v, (int, float)) for v in data)
+    return dumper.represent_sequence("tag:yaml.org,2002:seq", data, flow_style=flow)
+
+
+_Dumper.add_representer(list, _repr_list)
+
+
+def dump_mission(m: Mission) -> str:
+    """The YAML text of ``m``."""
+    return yaml.dump(mission_to_mapping(m), Dumper=_Dumper, sort_keys=False, width=120)
+
+
+def with_sections(m: Mission, **kwargs: Any) -> Mission:
+    """A copy of ``m`` with some sections replaced."""
+    return replace(m, **kwargs)
