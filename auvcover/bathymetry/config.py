@@ -1,0 +1,59 @@
+"""Tolerances of the bathymetry readers and builders, in one place (issue 2 §2).
+
+These are not mission parameters: they decide how files are interpreted (when a point cloud is a
+grid, how long a triangle edge may be) and are documented here once instead of as bare epsilons
+inside the algorithms.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..config import field
+
+__all__ = ["BathymetryTolerances", "TOLERANCES"]
+
+
+@dataclass(frozen=True)
+class BathymetryTolerances:
+    """How the readers interpret coordinates and how solids are closed."""
+
+    grid_snap_fraction: float = field(
+        0.01,
+        doc="a point belongs to a grid node when within this fraction of the spacing of it",
+        gt=0.0,
+        lt=0.5,
+    )
+    grid_min_fill: float = field(
+        0.2,
+        doc="a lattice of points is read as a grid only when at least this fraction of its "
+        "nodes is present (the others become no-data holes)",
+        gt=0.0,
+        le=1.0,
+    )
+    max_edge_factor: float = field(
+        3.0,
+        doc="default maximum triangle edge of scattered points, as a multiple of the median "
+        "Delaunay edge length",
+        gt=1.0,
+    )
+    duplicate_depth_tol_m: float = field(
+        1e-6,
+        doc="the same point given twice is an error when its depths differ by more than this",
+        ge=0.0,
+    )
+    local_origin_above_m: float = field(
+        10_000.0,
+        doc="horizontal coordinates larger than this in magnitude (projected CRS, e.g. UTM) are "
+        "shifted to a local origin at the data's south-west corner, rounded down to whole metres",
+        gt=0.0,
+    )
+    solid_base_below_m: float = field(
+        1.0,
+        doc="default depth of a solid's flat base below the deepest point",
+        gt=0.0,
+    )
+
+
+#: the tolerances every reader uses unless given others
+TOLERANCES = BathymetryTolerances()

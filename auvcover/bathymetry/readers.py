@@ -1,0 +1,632 @@
+"""Bathymetry readers: XYZ text, ESRI ASCII grid, GeoTIFF, meshes (issue 2 §2, §6).
+
+The prior map of the paper's off-line planning (§5.1) and the true world of the simulator both
+come through :func:`load`. Every reader converts the file to local NED (north, east, depth
+positive down) and subtracts a local origin from large projected coordinates (UTM), recording it
+in :attr:`Bathymetry.origin`. Bad input raises :class:`~auvcover.errors.BathymetryError` naming
+the file and, for text, the line.
+
+File frames
+-----------
+``enu`` (default)
+    x = easting, y = northing, z = elevation (negative under water), or depth with
+    ``z_is_depth=True``.
+``ned``
+    x = north, y = east, z = depth (positive down); ``z_is_depth`` is implied.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import re
+import warnings
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from ..errors import BathymetryError, MissingExtraError
+from .config import TOLERANCES, BathymetryTolerances
+from .core import Bathymetry
+from .gridding import (
+    detect_grid,
+    duplicate_pairs,
+    is_collinear,
+    triangulate_scattered,
+)
+
+__all__ = [
+    "FILE_FRAMES",
+    "XYZ_SUFFIXES",
+    "ASC_SUFFIXES",
+    "TIFF_SUFFIXES",
+    "MESH_SUFFIXES",
+    "read_xyz",
+    "read_asc",
+    "read_geotiff",
+    "read_mesh",
+    "read_prj",
+]
+
+log = logging.getLogger(__name__)
+
+FILE_FRAMES = ("enu", "ned")
+XYZ_SUFFIXES = (".xyz", ".txt", ".csv")
+ASC_SUFFIXES = (".asc",)
+TIFF_SUFFIXES = (".tif", ".tiff")
+MESH_SUFFIXES = (".stl", ".ply", ".obj", ".off")
+
+_SPLIT = re.compile(r"[,\s]+")
+_DEPTH_HINT = "pass --z-is-depth (z_is_depth: true) if z is depth, positive down"
+
+
+# ----------------------------------------------------------------------------- common helpers
+
+
+def _check_readable(path: Path) -> None:
+    if not path.exists():
+        raise BathymetryError("file not found", where=str(path), hint="check the path")
+    if path.is_dir():
+        raise BathymetryError("is a folder, expected a bathymetry file", where=str(path))
+    if not os.access(path, os.R_OK):
+        raise BathymetryError("file is not readable (permissions)", where=str(path))
+    if path.stat().st_size == 0:
+        raise BathymetryError("file is empty", where=str(path))
+
+
+def read_prj(path: Path) -> str | None:
+    """The CRS (WKT text) of the ``.prj`` beside ``path``, or ``None`` when there is none."""
+    for prj in (path.with_suffix(".prj"), path.with_suffix(".PRJ")):
+        if prj.is_file():
+            text = prj.read_text(errors="replace").strip()
+            return text or None
+    return None
+
+
+def _check_frame(file_frame: str) -> None:
+    if file_frame not in FILE_FRAMES:
+        raise BathymetryError(
+            f"unknown file frame {file_frame!r}", where="file_frame", hint="use enu or ned"
+        )
+
+
+def _local_origin(east: np.ndarray, north: np.ndarray, tol: BathymetryTolerances) -> np.ndarray:
+    """(3,) float: easting, northing, elevation of the local origin (elevation stays 0, so that
+    depth is measured from the sea surface)."""
+    e_min, n_min = float(np.nanmin(east)), float(np.nanmin(north))
+    e_max, n_max = float(np.nanmax(east)), float(np.nanmax(north))
+    big = max(abs(e_min), abs(e_max), abs(n_min), abs(n_max)) > tol.local_origin_above_m
+    if not big:
+        return np.zeros(3)
+    return np.array([math.floor(e_min), math.floor(n_min), 0.0])
+
+
+def _to_depth(z: np.ndarray, *, z_is_depth: bool, file_frame: str, where: str) -> np.ndarray:
+    """File z → depth [m] positive down, refusing depth-positive data read as elevation."""
+    if file_frame == "ned" or z_is_depth:
+        return np.asarray(z, dtype=float)
+    finite = z[np.isfinite(z)]
+    if finite.size and finite.min() >= 0:
+        raise BathymetryError(
+            "every z is ≥ 0, so the file is almost certainly depth-positive, not elevation",
+            where=where,
+            hint=_DEPTH_HINT,
+        )
+    return -np.asarray(z, dtype=float)
+
+
+def _grid_bathymetry(
+    source: str,
+    u: np.ndarray,
+    v: np.ndarray,
+    z: np.ndarray,
+    *,
+    z_is_depth: bool,
+    file_frame: str,
+    crs: str | None,
+    notes: tuple[str, ...],
+    tol: BathymetryTolerances,
+) -> Bathymetry:
+    """Build a grid Bathymetry from file axes ``u`` (x), ``v`` (y) and ``z[v_i, u_i]``."""
+    depth = _to_depth(z, z_is_depth=z_is_depth, file_frame=file_frame, where=source)
+    if file_frame == "enu":
+        east, north = u, v
+    else:
+        north, east, depth = u, v, depth.T
+    if np.all(np.isnan(depth)):
+        raise BathymetryError("grid has no valid node (all NODATA)", where=source)
+    origin = _local_origin(east, north, tol)
+    return Bathymetry(
+        source=source,
+        origin=origin,
+        crs=crs,
+        north=np.asarray(north, dtype=float) - origin[1],
+        east=np.asarray(east, dtype=float) - origin[0],
+        depth=np.ascontiguousarray(depth, dtype=float),
+        notes=notes,
+    )
+
+
+# ----------------------------------------------------------------------------- XYZ text
+
+
+def _parse_numbers(tokens: list[str]) -> list[float] | None:
+    try:
+        return [float(t) for t in tokens]
+    except ValueError:
+        return None
+
+
+def _split_line(line: str) -> list[str]:
+    body = line.split("#", 1)[0].strip().strip(",")
+    return [t for t in _SPLIT.split(body) if t] if body else []
+
+
+def _find_header(path: Path) -> tuple[int, str | None]:
+    """Lines before the first data line (header or comments) and the delimiter to use."""
+    with path.open("r", encoding="utf-8", errors="replace") as fh:
+        for i, line in enumerate(fh):
+            tokens = _split_line(line)
+            if not tokens:
+                continue
+            if _parse_numbers(tokens[:1]) is None:
+                continue  # a header line: its first field is not a number
+            if len(tokens) < 3:
+                raise BathymetryError(
+                    f"line has {len(tokens)} field(s), expected at least 3 (x y z)",
+                    where=f"{path}:{i + 1}",
+                )
+            if _parse_numbers(tokens[:3]) is None:
+                bad = next(t for t in tokens[:3] if _parse_numbers([t]) is None)
+                raise BathymetryError(f"not a number: {bad!r}", where=f"{path}:{i + 1}")
+            body = line.split("#", 1)[0]
+            return i, ("," if "," in body else None)
+    raise BathymetryError("no data line (only header, comments or blank lines)", where=str(path))
+
+
+def _data_line_numbers(path: Path, skip: int) -> np.ndarray:
+    """1-based file line number of every data row (slow; only used to report errors)."""
+    numbers = []
+    with path.open("r", encoding="utf-8", errors="replace") as fh:
+        for i, line in enumerate(fh):
+            if i >= skip and _split_line(line):
+                numbers.append(i + 1)
+    return np.asarray(numbers, dtype=np.int64)
+
+
+def _locate_bad_line(path: Path, skip: int) -> BathymetryError | None:
+    """The first unreadable data line as an error (slow path after a fast parse failed)."""
+    try:
+        with path.open("r", encoding="utf-8") as fh:
+            for i, line in enumerate(fh):
+                if i < skip:
+                    continue
+                tokens = _split_line(line)
+                if not tokens:
+                    continue
+                where = f"{path}:{i + 1}"
+                if len(tokens) < 3:
+                    return BathymetryError(
+                        f"line has {len(tokens)} field(s), expected at least 3 (x y z)",
+                        where=where,
+                    )
+                for t in tokens[:3]:
+                    if _parse_numbers([t]) is None:
+                        return BathymetryError(f"not a number: {t!r}", where=where)
+    except UnicodeDecodeError as exc:
+        with path.open("rb") as fh:
+            line_no = fh.read(exc.start).count(b"\n") + 1
+        return BathymetryError("not a text file (invalid UTF-8)", where=f"{path}:{line_no}")
+    return None
+
+
+def _load_points(path: Path) -> tuple[np.ndarray, int]:
+    """(n, 3) float x, y, z of an XYZ text file, and the number of lines before the data."""
+    skip, delimiter = _find_header(path)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            pts = np.loadtxt(
+                path,
+                delimiter=delimiter,
+                comments="#",
+                skiprows=skip,
+                usecols=(0, 1, 2),
+                ndmin=2,
+                dtype=float,
+                encoding="utf-8",
+            )
+    except (ValueError, UnicodeDecodeError) as exc:
+        bad = _locate_bad_line(path, skip)
+        if bad is not None:
+            raise bad from None
+        raise BathymetryError(f"cannot parse XYZ text: {exc}", where=str(path)) from None
+    return pts, skip
+
+
+def read_xyz(
+    path: str | os.PathLike[str],
+    *,
+    z_is_depth: bool = False,
+    file_frame: str = "enu",
+    max_edge_m: float | None = None,
+    tol: BathymetryTolerances = TOLERANCES,
+) -> Bathymetry:
+    """Read XYZ text rows as a grid (when they sample a regular lattice) or a triangle mesh.
+
+    Parameters
+    ----------
+    path : path-like
+        Whitespace- or comma-separated text; header lines (first field not a number) and ``#``
+        comments allowed; columns after the third are ignored.
+    z_is_depth, file_frame
+        See the module docstring.
+    max_edge_m : float, optional
+        Scattered points only: longest triangle edge [m]; default ``tol.max_edge_factor`` times
+        the median Delaunay edge length.
+    tol : BathymetryTolerances
+
+    Returns
+    -------
+    Bathymetry
+        A grid (missing lattice nodes are NaN holes) or a mesh of the triangulated points.
+    """
+    path = Path(path)
+    _check_readable(path)
+    _check_frame(file_frame)
+    pts, skip = _load_points(path)
+    src = str(path)
+    n = pts.shape[0]
+    bad = ~np.all(np.isfinite(pts), axis=1)
+    if bad.any():
+        row = int(np.flatnonzero(bad)[0])
+        line = _data_line_numbers(path, skip)[row]
+        raise BathymetryError(
+            f"value is not finite (NaN or inf): {pts[row].tolist()}",
+            where=f"{src}:{line}",
+            hint="remove the line or mark no-data by leaving the point out",
+        )
+    if n < 3:
+        raise BathymetryError(f"only {n} point(s); at least 3 are needed", where=src)
+    u, v, z = pts[:, 0], pts[:, 1], pts[:, 2]
+    if is_collinear(pts[:, :2]):
+        raise BathymetryError(
+            "all points lie on one line in the horizontal plane; a surface needs an area",
+            where=src,
+        )
+    crs = read_prj(path)
+    grid = detect_grid(u, v, tol.grid_snap_fraction, tol.grid_min_fill)
+    if grid is not None:
+        key = grid.v.index * grid.u.count + grid.u.index
+        repeated = np.bincount(key, minlength=grid.u.count * grid.v.count).max() > 1
+        pairs = duplicate_pairs(key) if repeated else np.zeros((0, 2), dtype=np.int64)
+    else:
+        pairs = duplicate_pairs(np.column_stack([u, v]))
+    if pairs.size:
+        differ = np.abs(z[pairs[:, 0]] - z[pairs[:, 1]]) > tol.duplicate_depth_tol_m
+        if differ.any():
+            i, j = pairs[np.flatnonzero(differ)[0]]
+            lines = _data_line_numbers(path, skip)
+            raise BathymetryError(
+                f"the same point ({u[j]}, {v[j]}) is given twice with different z "
+                f"({z[i]} on line {lines[i]}, {z[j]} on line {lines[j]})",
+                where=f"{src}:{lines[j]}",
+                hint="keep one of them",
+            )
+    if grid is not None:
+        zz = np.full((grid.v.count, grid.u.count), np.nan)
+        zz[grid.v.index, grid.u.index] = z
+        holes = int(np.isnan(zz).sum())
+        notes = (
+            f"XYZ grid {grid.u.count}×{grid.v.count} nodes, spacing "
+            f"{grid.u.step:g} × {grid.v.step:g} m, {holes} missing node(s) as no-data",
+        )
+        return _grid_bathymetry(
+            src,
+            grid.u.nodes,
+            grid.v.nodes,
+            zz,
+            z_is_depth=z_is_depth,
+            file_frame=file_frame,
+            crs=crs,
+            notes=notes,
+            tol=tol,
+        )
+    return _scattered_bathymetry(
+        src,
+        u,
+        v,
+        z,
+        pairs,
+        z_is_depth=z_is_depth,
+        file_frame=file_frame,
+        crs=crs,
+        max_edge_m=max_edge_m,
+        tol=tol,
+    )
+
+
+def _scattered_bathymetry(
+    src: str,
+    u: np.ndarray,
+    v: np.ndarray,
+    z: np.ndarray,
+    pairs: np.ndarray,
+    *,
+    z_is_depth: bool,
+    file_frame: str,
+    crs: str | None,
+    max_edge_m: float | None,
+    tol: BathymetryTolerances,
+) -> Bathymetry:
+    keep = np.ones(u.size, dtype=bool)
+    keep[pairs[:, 1]] = False  # exact repeats with the same depth
+    u, v, z = u[keep], v[keep], z[keep]
+    depth = _to_depth(z, z_is_depth=z_is_depth, file_frame=file_frame, where=src)
+    north, east = (v, u) if file_frame == "enu" else (u, v)
+    origin = _local_origin(east, north, tol)
+    xy = np.column_stack([north - origin[1], east - origin[0]])
+    if max_edge_m is not None and not max_edge_m > 0:
+        raise BathymetryError("max_edge_m must be > 0", where="max_edge_m")
+    faces, edge = triangulate_scattered(xy, max_edge_m, tol.max_edge_factor)
+    if faces.shape[0] == 0:
+        raise BathymetryError(
+            f"no triangle with edges ≤ {edge:.3g} m between the scattered points",
+            where=src,
+            hint="raise max_edge_m",
+        )
+    vertices = np.column_stack([xy, depth])
+    mesh = trimesh.Trimesh(vertices, faces, process=False)
+    normal_z = mesh.face_normals[:, 2]
+    if np.any(normal_z > 0):
+        f = mesh.faces.copy()
+        f[normal_z > 0] = f[normal_z > 0][:, ::-1]
+        mesh = trimesh.Trimesh(vertices, f, process=False)
+    mesh.remove_unreferenced_vertices()
+    note = (
+        f"scattered XYZ: {u.size} points triangulated, {faces.shape[0]} triangles, "
+        f"max edge {edge:.3g} m"
+    )
+    return Bathymetry(source=src, origin=origin, crs=crs, mesh=mesh, notes=(note,))
+
+
+# ----------------------------------------------------------------------------- ESRI ASCII grid
+
+_ASC_KEYS = {
+    "ncols",
+    "nrows",
+    "xllcorner",
+    "yllcorner",
+    "xllcenter",
+    "yllcenter",
+    "cellsize",
+    "nodata_value",
+    "dx",
+    "dy",
+}
+
+
+def read_asc(
+    path: str | os.PathLike[str],
+    *,
+    z_is_depth: bool = False,
+    file_frame: str = "enu",
+    tol: BathymetryTolerances = TOLERANCES,
+) -> Bathymetry:
+    """Read an ESRI ASCII grid; NODATA cells stay NaN (never interpolated).
+
+    Row 0 of the file is the northernmost; ``xllcorner`` gives the cell corner, ``xllcenter``
+    the centre of the south-west cell. Nodes are the cell centres.
+    """
+    path = Path(path)
+    _check_readable(path)
+    _check_frame(file_frame)
+    src = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        bad = _locate_bad_line(path, 0)
+        raise bad if bad is not None else BathymetryError("not a text file", where=src) from None
+    lines = text.splitlines()
+    header: dict[str, float] = {}
+    first = 0
+    for i, line in enumerate(lines):
+        tokens = line.split()
+        if not tokens:
+            first = i + 1
+            continue
+        if _parse_numbers(tokens[:1]) is not None:
+            break
+        key = tokens[0].lower()
+        if key not in _ASC_KEYS or len(tokens) != 2 or _parse_numbers(tokens[1:]) is None:
+            raise BathymetryError(
+                f"bad ESRI ASCII header line {line.strip()!r}", where=f"{src}:{i + 1}"
+            )
+        header[key] = float(tokens[1])
+        first = i + 1
+    for key in ("ncols", "nrows"):
+        if key not in header:
+            raise BathymetryError(f"ESRI ASCII header lacks {key}", where=src)
+    ncols, nrows = int(header["ncols"]), int(header["nrows"])
+    if ncols < 2 or nrows < 2:
+        raise BathymetryError(f"grid is {ncols}×{nrows}; at least 2×2 is needed", where=src)
+    dx = header.get("cellsize", header.get("dx"))
+    dy = header.get("cellsize", header.get("dy"))
+    if dx is None or dy is None or not (dx > 0 and dy > 0):
+        raise BathymetryError("ESRI ASCII header lacks a positive cellsize", where=src)
+    if "xllcenter" in header and "yllcenter" in header:
+        x0, y0 = header["xllcenter"], header["yllcenter"]
+    elif "xllcorner" in header and "yllcorner" in header:
+        x0, y0 = header["xllcorner"] + 0.5 * dx, header["yllcorner"] + 0.5 * dy
+    else:
+        raise BathymetryError("ESRI ASCII header lacks xllcorner/yllcorner", where=src)
+    body = lines[first:]
+    try:
+        values = np.array(" ".join(body).split(), dtype=float)
+    except ValueError:
+        for i, line in enumerate(body):
+            for t in line.split():
+                if _parse_numbers([t]) is None:
+                    raise BathymetryError(
+                        f"not a number: {t!r}", where=f"{src}:{first + i + 1}"
+                    ) from None
+        raise
+    if values.size != ncols * nrows:
+        raise BathymetryError(
+            f"expected {nrows}×{ncols} = {nrows * ncols} values, found {values.size}", where=src
+        )
+    if np.isinf(values).any():
+        k = int(np.flatnonzero(np.isinf(values))[0])
+        raise BathymetryError(f"infinite value in row {k // ncols + 1} of the grid", where=src)
+    nodata = header.get("nodata_value")
+    if nodata is not None and np.isfinite(nodata):
+        values[values == nodata] = np.nan
+    grid = values.reshape(nrows, ncols)[::-1]  # row 0 of the file is north
+    n_nodata = int(np.isnan(grid).sum())
+    notes = (f"ESRI ASCII grid {ncols}×{nrows}, cell {dx:g} m, {n_nodata} NODATA cell(s)",)
+    u = x0 + dx * np.arange(ncols)
+    v = y0 + dy * np.arange(nrows)
+    return _grid_bathymetry(
+        src,
+        u,
+        v,
+        grid,
+        z_is_depth=z_is_depth,
+        file_frame=file_frame,
+        crs=read_prj(path),
+        notes=notes,
+        tol=tol,
+    )
+
+
+# ----------------------------------------------------------------------------- GeoTIFF
+
+
+def read_geotiff(
+    path: str | os.PathLike[str],
+    *,
+    z_is_depth: bool = False,
+    file_frame: str = "enu",
+    tol: BathymetryTolerances = TOLERANCES,
+) -> Bathymetry:
+    """Read band 1 of a north-up GeoTIFF through rasterio (the ``geotiff`` extra).
+
+    Pixel centres are the nodes; nodata (and masked) pixels become NaN.
+    """
+    path = Path(path)
+    _check_readable(path)
+    _check_frame(file_frame)
+    src = str(path)
+    try:
+        import rasterio
+        from rasterio.errors import RasterioIOError
+    except ImportError:
+        raise MissingExtraError(
+            "reading GeoTIFF needs rasterio, which is not installed",
+            where=src,
+            hint="pip install 'auvcover[geotiff]'",
+        ) from None
+    try:
+        with rasterio.open(path) as ds:
+            band = ds.read(1, masked=True).astype(float)
+            t = ds.transform
+            crs = ds.crs.to_wkt() if ds.crs else None
+    except RasterioIOError as exc:
+        raise BathymetryError(f"cannot read GeoTIFF: {exc}", where=src) from None
+    if t.b != 0 or t.d != 0:
+        raise BathymetryError(
+            "rotated GeoTIFF (non-zero rotation terms) is not supported",
+            where=src,
+            hint="warp it north-up first (gdalwarp)",
+        )
+    z = band.filled(np.nan)
+    nrows, ncols = z.shape
+    if ncols < 2 or nrows < 2:
+        raise BathymetryError(f"raster is {ncols}×{nrows}; at least 2×2 is needed", where=src)
+    u = t.c + t.a * (np.arange(ncols) + 0.5)
+    v = t.f + t.e * (np.arange(nrows) + 0.5)
+    if t.a < 0:
+        u, z = u[::-1], z[:, ::-1]
+    if t.e < 0:
+        v, z = v[::-1], z[::-1]
+    if crs is None:
+        crs = read_prj(path)
+    notes = (f"GeoTIFF {ncols}×{nrows}, pixel {abs(t.a):g} × {abs(t.e):g} m",)
+    return _grid_bathymetry(
+        src,
+        u,
+        v,
+        z,
+        z_is_depth=z_is_depth,
+        file_frame=file_frame,
+        crs=crs,
+        notes=notes,
+        tol=tol,
+    )
+
+
+# ----------------------------------------------------------------------------- meshes
+
+
+def read_mesh(
+    path: str | os.PathLike[str],
+    *,
+    z_is_depth: bool = False,
+    file_frame: str = "enu",
+    tol: BathymetryTolerances = TOLERANCES,
+) -> Bathymetry:
+    """Read a triangle mesh (STL, PLY, OBJ, OFF), weld duplicate vertices and repair it.
+
+    Repairs: duplicate vertices merged, degenerate and duplicate faces removed, unreferenced
+    vertices dropped, winding and normals made consistent. A file with no faces (a point cloud,
+    a path) is not a surface and is refused.
+    """
+    path = Path(path)
+    _check_readable(path)
+    _check_frame(file_frame)
+    src = str(path)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            loaded = trimesh.load(path, process=False)
+    except Exception as exc:  # noqa: BLE001 - trimesh raises many types for bad files
+        raise BathymetryError(f"cannot read mesh: {exc}", where=src) from None
+    if isinstance(loaded, trimesh.Scene):
+        parts = [g for g in loaded.geometry.values() if isinstance(g, trimesh.Trimesh)]
+        loaded = trimesh.util.concatenate(parts) if parts else None
+    if not isinstance(loaded, trimesh.Trimesh) or len(loaded.faces) == 0:
+        kind = type(loaded).__name__ if loaded is not None else "nothing"
+        raise BathymetryError(
+            f"not a surface: the file holds no triangle faces ({kind})",
+            where=src,
+            hint="export the structure as a triangle mesh",
+        )
+    v = np.asarray(loaded.vertices, dtype=float)
+    faces = np.asarray(loaded.faces, dtype=np.int64)
+    if not np.all(np.isfinite(v)):
+        raise BathymetryError("mesh has non-finite vertex coordinates", where=src)
+    if file_frame == "enu":
+        depth = _to_depth(v[:, 2], z_is_depth=z_is_depth, file_frame=file_frame, where=src)
+        north, east = v[:, 1], v[:, 0]
+        if z_is_depth:
+            faces = faces[:, ::-1]  # swapping x and y alone is a reflection
+    else:
+        north, east, depth = v[:, 0], v[:, 1], v[:, 2]
+    origin = _local_origin(east, north, tol)
+    vertices = np.column_stack([north - origin[1], east - origin[0], depth])
+    mesh = trimesh.Trimesh(vertices, faces, process=False)
+    n_in_v, n_in_f = len(mesh.vertices), len(mesh.faces)
+    mesh.merge_vertices()
+    mesh.update_faces(mesh.nondegenerate_faces())
+    mesh.update_faces(mesh.unique_faces())
+    mesh.remove_unreferenced_vertices()
+    if len(mesh.faces) == 0:
+        raise BathymetryError("not a surface: every face is degenerate (zero area)", where=src)
+    mesh.fix_normals()
+    notes = (
+        f"mesh {n_in_v} → {len(mesh.vertices)} vertices after welding, {n_in_f} → "
+        f"{len(mesh.faces)} faces, watertight: {mesh.is_watertight}",
+    )
+    return Bathymetry(source=src, origin=origin, crs=read_prj(path), mesh=mesh, notes=notes)
