@@ -20,7 +20,24 @@ class HorizontalConfig:
     yaw_kp: float = field(0.8, doc="yaw PI proportional gain [1/s]", ge=0.0)
     yaw_ki: float = field(0.02, doc="yaw PI integral gain [1/s²]", ge=0.0)
     turn_rate_degps: float = field(15.0, doc="yaw rate of the 90° concave-corner turn", gt=0.0)
-    recovery_min_sector_deg: float = field(30.0, doc="minimum arc of the lost-profile recovery circle", ge=0.0)
+    recovery_min_sector_deg: float = field(
+        30.0, doc="minimum arc of the lost-profile recovery circle", ge=0.0
+    )
+    recovery_max_sector_deg: float = field(
+        450.0, doc="the profile counts as lost for good after this much recovery arc", gt=0.0
+    )
+    surge_max_mps: float = field(0.4, doc="saturation of the surge PI output", gt=0.0)
+    yaw_rate_max_degps: float = field(12.0, doc="saturation of the yaw PI output", gt=0.0)
+    turn_tolerance_deg: float = field(
+        3.0, doc="a 90° turn ends when the heading is within this of its target", gt=0.0
+    )
+    lost_slope_deg: float = field(
+        50.0,
+        doc="a front fit steeper than this is not a frontal profile (the wall ends at a convex "
+        "corner and the region sees the next face edge-on): it counts as lost; 90 disables",
+        gt=0.0,
+        le=90.0,
+    )
 
 
 @dataclass(frozen=True)
@@ -31,6 +48,28 @@ class VerticalConfig:
     x_ki: float = field(0.02, doc="x PI integral gain [1/s²]", ge=0.0)
     z_kp: float = field(0.4, doc="z PI proportional gain [1/s]", ge=0.0)
     z_ki: float = field(0.02, doc="z PI integral gain [1/s²]", ge=0.0)
+    max_speed_mps: float = field(0.4, doc="saturation of the x and z PI outputs", gt=0.0)
+    turn_rate_degps: float = field(15.0, doc="yaw rate of the 180° ceiling turn", gt=0.0)
+    turn_tolerance_deg: float = field(
+        3.0, doc="the 180° turn ends when the heading is within this of its target", gt=0.0
+    )
+    lost_slope_deg: float = field(
+        50.0,
+        doc="a region whose fit is steeper than this sees the end of its profile edge-on (a "
+        "ceiling's lip, a bottom's step) and is not a candidate of the multiplexer; 90 disables",
+        gt=0.0,
+        le=90.0,
+    )
+    mux_rule: str = field(
+        "nearest",
+        doc="multiplexer rule when several regions detect: nearest (the closest profile wins, "
+        "with hysteresis), onset (the region that started detecting most recently wins) or "
+        "newest (the region holding the newest map cell wins)",
+        choices=("nearest", "onset", "newest"),
+    )
+    mux_hysteresis_m: float = field(
+        0.3, doc="nearest rule: another region takes over only when closer by this much", ge=0.0
+    )
 
 
 @dataclass(frozen=True)
@@ -38,10 +77,13 @@ class DepthConfig:
     kp: float = field(0.5, doc="depth PI proportional gain [1/s]", ge=0.0)
     ki: float = field(0.02, doc="depth PI integral gain [1/s²]", ge=0.0)
     heading_kp: float = field(0.8, doc="heading hold proportional gain [1/s]", ge=0.0)
+    heading_rate_max_degps: float = field(15.0, doc="saturation of the heading hold output", gt=0.0)
 
 
 @dataclass(frozen=True)
 class ControlConfig:
-    horizontal: HorizontalConfig = field(default_factory=HorizontalConfig, doc="horizontal follower")
+    horizontal: HorizontalConfig = field(
+        default_factory=HorizontalConfig, doc="horizontal follower"
+    )
     vertical: VerticalConfig = field(default_factory=VerticalConfig, doc="vertical follower")
     depth: DepthConfig = field(default_factory=DepthConfig, doc="depth and heading hold")

@@ -16,5 +16,28 @@ class MappingConfig:
     prob_miss: float = field(0.4, doc="occupancy probability of a traversed cell", gt=0.0, lt=0.5)
     clamp_min: float = field(0.12, doc="lower clamping threshold", gt=0.0, lt=0.5)
     clamp_max: float = field(0.97, doc="upper clamping threshold", gt=0.5, lt=1.0)
-    subsector_deg: float = field(10.0, doc="beams are inserted in sub-sectors of this angle", gt=0.0)
-    local_radius_m: float = field(30.0, doc="cells farther than this from the vehicle are dropped", gt=0.0)
+    subsector_deg: float = field(
+        10.0, doc="beams are inserted in sub-sectors of this angle", gt=0.0
+    )
+    local_radius_m: float = field(
+        30.0, doc="cells farther than this from the vehicle are dropped", gt=0.0
+    )
+    prune_distance_m: float = field(
+        5.0,
+        doc="far index entries are dropped each time the vehicle has moved this far",
+        gt=0.0,
+    )
+    free_margin_m: float = field(
+        0.4,
+        doc="a return clears free space only up to this much short of it, so beams grazing an oblique surface do not erase it; 0 clears up to the return cell",
+        ge=0.0,
+    )
+    window_s: float = field(
+        60.0,
+        doc="the tree holds the beams of the last one to three windows: a fresh tree starts every window and replaces the map one window later (memory stays flat)",
+        gt=0.0,
+    )
+    per_beam_pose: bool = field(
+        True,
+        doc="place each beam with the navigation pose at its own time (motion correction); false uses the pose of the sub-sector's last beam",
+    )

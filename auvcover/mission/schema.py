@@ -51,6 +51,18 @@ class ExecutorConfig:
     closure_min_fraction: float = field(0.8, doc="…and has travelled at least this fraction of the planned loop length", gt=0.0, le=2.0)
     waypoint_tolerance_m: float = field(0.5, doc="a transit waypoint is reached within this distance", gt=0.0)
     laps: int = field(1, doc="laps per closed loop", ge=1)
+    approach_speed_mps: float = field(0.2, doc="forward speed while approaching a start point with no profile in sight", gt=0.0)
+    approach_engage_margin_m: float = field(
+        1.0, doc="on the last transit leg, a front profile closer than δh plus this ends the transit", ge=0.0
+    )
+    transit_face_distance_m: float = field(
+        10.0, doc="on transit legs longer than this the vehicle faces its direction of travel", gt=0.0
+    )
+    waypoint_slow_radius_m: float = field(2.0, doc="transit speed ramps down within this distance of a waypoint", gt=0.0)
+    surface_depth_m: float = field(0.3, doc="the vehicle has surfaced above this depth", gt=0.0)
+    log_rate_hz: float = field(5.0, doc="rate of the telemetry channels (poses, errors, state)", gt=0.0)
+    map_cloud_period_s: float = field(1.0, doc="time between occupied-cell point clouds in the log", gt=0.0)
+    back_off_s: float = field(3.0, doc="after a near-miss the vehicle backs away from the structure for this long", gt=0.0)
 
 
 @dataclass(frozen=True)

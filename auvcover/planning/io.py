@@ -6,6 +6,7 @@ in local NED metres; ``origin`` and ``crs`` (at the mission's top level) place t
 
 from __future__ import annotations
 
+import json
 from typing import Any
 
 import numpy as np
@@ -13,7 +14,7 @@ import numpy as np
 from ..errors import MissionError
 from .types import CoveragePlan, Loop, PlanParams, Transit
 
-__all__ = ["plan_to_mapping", "plan_from_mapping"]
+__all__ = ["plan_to_mapping", "plan_from_mapping", "plan_yaml_text"]
 
 
 def _r(x: float, nd: int = 3) -> float:
@@ -21,7 +22,7 @@ def _r(x: float, nd: int = 3) -> float:
 
 
 def _poly(a: np.ndarray) -> list[list[float]]:
-    return [[_r(v) for v in row] for row in np.asarray(a, dtype=float)]
+    return np.round(np.asarray(a, dtype=float), 3).tolist()
 
 
 def plan_to_mapping(plan: CoveragePlan) -> dict[str, Any]:
@@ -39,17 +40,35 @@ def plan_to_mapping(plan: CoveragePlan) -> dict[str, Any]:
             "order": p.order,
             "speed_mps": _r(p.speed_mps),
             "clearance_m": _r(p.clearance_m),
+            "transit_speed_mps": _r(p.transit_speed_mps),
+            "edge_order": p.edge_order,
+            "min_level_depth_m": _r(p.min_level_depth_m),
+            "min_path_length_m": _r(p.min_path_length_m),
+            "reach_factor": _r(p.reach_factor),
+            "arc_segments": int(p.arc_segments),
+            "transit_step_m": _r(p.transit_step_m),
+            "two_opt_max_loops": int(p.two_opt_max_loops),
+            "simplify_fraction": _r(p.simplify_fraction, 4),
+            "side_probe_m": _r(p.side_probe_m),
+            "report_uncovered_fraction": _r(p.report_uncovered_fraction),
         },
         "delta_lambda_m": _r(plan.delta_lambda_m),
         "levels_m": [_r(v) for v in plan.levels_m],
         "total_path_m": _r(plan.total_path_m, 1),
         "estimated_duration_s": _r(plan.estimated_duration_s, 1),
         "dropped": list(plan.dropped),
+        "warnings": list(plan.warnings),
+        "edges_per_level": [
+            {"depth_m": _r(d), "closed": int(c), "open": int(o)}
+            for d, (c, o) in zip(plan.levels_m, plan.edge_counts, strict=False)
+        ],
         "loops": [
             {
                 "level_index": loop.level_index,
                 "depth_m": _r(loop.depth_m),
                 "closed": bool(loop.closed),
+                "contour_closed": bool(loop.contour_closed),
+                "n_edges": int(loop.n_edges),
                 "length_m": _r(loop.length_m, 2),
                 "start_ne_m": [_r(v) for v in loop.start],
                 "start_heading_deg": _r(np.degrees(loop.start_heading_rad) % 360.0, 2),
@@ -59,7 +78,11 @@ def plan_to_mapping(plan: CoveragePlan) -> dict[str, Any]:
             for loop in plan.loops
         ],
         "transits": [
-            {"resolution": t.resolution, "length_m": _r(t.length_m, 2), "waypoints_ned_m": _poly(t.waypoints)}
+            {
+                "resolution": t.resolution,
+                "length_m": _r(t.length_m, 2),
+                "waypoints_ned_m": _poly(t.waypoints),
+            }
             for t in plan.transits
         ],
     }
@@ -81,23 +104,52 @@ def _get(d: Any, key: str, where: str) -> Any:
     return d[key]
 
 
+_OPTIONAL_PARAMS = {
+    "clearance_m": float,
+    "transit_speed_mps": float,
+    "edge_order": str,
+    "min_level_depth_m": float,
+    "min_path_length_m": float,
+    "reach_factor": float,
+    "arc_segments": int,
+    "transit_step_m": float,
+    "two_opt_max_loops": int,
+    "simplify_fraction": float,
+    "side_probe_m": float,
+    "report_uncovered_fraction": float,
+}
+
+
 def plan_from_mapping(data: Any, where: str = "plan") -> CoveragePlan:
     """Rebuild a :class:`CoveragePlan` from its mapping, with key-path errors."""
     if not isinstance(data, dict):
         raise MissionError("expected a mapping", where=where)
     pd = data.get("params") or {}
+    d = PlanParams()
+
+    def opt(k: str) -> float | None:
+        return None if pd.get(k) is None else float(pd[k])
+
     try:
         params = PlanParams(
-            offset_m=float(pd.get("offset_m", 5.0)),
-            aperture_rad=float(np.radians(pd.get("aperture_deg", 60.0))),
-            overlap=float(pd.get("overlap", 0.0)),
-            levels_m=None if pd.get("levels_m") is None else tuple(float(v) for v in pd["levels_m"]),
-            top_depth_m=pd.get("top_depth_m"),
-            bottom_depth_m=pd.get("bottom_depth_m"),
-            launch_ne_m=None if pd.get("launch_ne_m") is None else tuple(float(v) for v in pd["launch_ne_m"]),
-            order=str(pd.get("order", "deepest-first")),
-            speed_mps=float(pd.get("speed_mps", 0.3)),
-            clearance_m=float(pd.get("clearance_m", 1.5)),
+            offset_m=float(pd.get("offset_m", d.offset_m)),
+            aperture_rad=float(np.radians(pd.get("aperture_deg", np.degrees(d.aperture_rad)))),
+            overlap=float(pd.get("overlap", d.overlap)),
+            levels_m=None
+            if pd.get("levels_m") is None
+            else tuple(float(v) for v in pd["levels_m"]),
+            top_depth_m=opt("top_depth_m"),
+            bottom_depth_m=opt("bottom_depth_m"),
+            launch_ne_m=None
+            if pd.get("launch_ne_m") is None
+            else tuple(float(v) for v in pd["launch_ne_m"]),
+            order=str(pd.get("order", d.order)),
+            speed_mps=float(pd.get("speed_mps", d.speed_mps)),
+            **{
+                k: cast(pd[k])
+                for k, cast in _OPTIONAL_PARAMS.items()
+                if k in pd and pd[k] is not None
+            },
         )
     except (TypeError, ValueError) as exc:
         raise MissionError(f"invalid plan parameter: {exc}", where=f"{where}.params") from None
@@ -113,7 +165,9 @@ def plan_from_mapping(data: Any, where: str = "plan") -> CoveragePlan:
             depth = float(_get(ld, "depth_m", w))
             heading = float(np.radians(float(ld.get("start_heading_deg", 0.0))))
         except (TypeError, ValueError):
-            raise MissionError("expected numbers for depth_m and start_heading_deg", where=w) from None
+            raise MissionError(
+                "expected numbers for depth_m and start_heading_deg", where=w
+            ) from None
         seg = np.linalg.norm(np.diff(path, axis=0), axis=1).sum()
         loops.append(
             Loop(
@@ -125,6 +179,8 @@ def plan_from_mapping(data: Any, where: str = "plan") -> CoveragePlan:
                 start_heading_rad=heading,
                 length_m=float(ld.get("length_m", seg)),
                 level_index=int(ld.get("level_index", 0)),
+                n_edges=int(ld.get("n_edges", 1)),
+                contour_closed=bool(ld.get("contour_closed", ld.get("closed", True))),
             )
         )
     transits = []
@@ -147,4 +203,42 @@ def plan_from_mapping(data: Any, where: str = "plan") -> CoveragePlan:
         dropped=tuple(str(s) for s in data.get("dropped", [])),
         total_path_m=float(data.get("total_path_m", 0.0)),
         estimated_duration_s=float(data.get("estimated_duration_s", 0.0)),
+        warnings=tuple(str(s) for s in data.get("warnings", [])),
+        edge_counts=tuple(
+            (int(c.get("closed", 0)), int(c.get("open", 0)))
+            for c in data.get("edges_per_level", [])
+            if isinstance(c, dict)
+        ),
     )
+
+
+def _emit(key: str, value: Any, indent: int, out: list[str]) -> None:
+    pad = " " * indent
+    if isinstance(value, dict) and value:
+        out.append(f"{pad}{key}:")
+        for k, v in value.items():
+            _emit(k, v, indent + 2, out)
+    elif isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
+        out.append(f"{pad}{key}:")
+        for item in value:
+            sub: list[str] = []
+            for k, v in item.items():
+                _emit(k, v, indent + 4, sub)
+            # the first key goes on the dash line
+            sub[0] = f"{pad}  - {sub[0][indent + 4 :]}"
+            out.extend(sub)
+    else:
+        # JSON scalars and flow sequences are valid YAML; json's C encoder keeps long
+        # polylines fast to write
+        out.append(f"{pad}{key}: {json.dumps(value, ensure_ascii=False)}")
+
+
+def plan_yaml_text(plan: CoveragePlan) -> str:
+    """The ``plan:`` section of ``mission.yaml`` as YAML text, polylines in flow style.
+
+    Same content as :func:`plan_to_mapping`, written without PyYAML's emitter, which takes
+    seconds on plans of tens of thousands of points. ``yaml.safe_load`` reads it back.
+    """
+    out: list[str] = []
+    _emit("plan", plan_to_mapping(plan), 0, out)
+    return "\n".join(out) + "\n"

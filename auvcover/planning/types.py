@@ -7,6 +7,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..control.config import HorizontalConfig
+from ..sim.config import VehicleConfig
+
 __all__ = ["PlanParams", "Loop", "Transit", "CoveragePlan"]
 
 
@@ -21,8 +24,28 @@ class PlanParams:
     top_depth_m, bottom_depth_m : depth band for automatic levels [m].
     launch_ne_m : (north, east) of the launch point, local [m].
     order : ``"deepest-first"`` or ``"shallowest-first"``.
-    speed_mps : along-track speed used for duration estimates [m/s].
+    speed_mps : along-track speed used for duration estimates [m/s] (default: the
+        horizontal follower's sway speed).
     clearance_m : transit clearance from the prior (vehicle half-size plus margin) [m].
+    transit_speed_mps : speed of dive and transits used for duration estimates [m/s]
+        (default: the vehicle's transit speed).
+    edge_order : within-level ordering strategy, ``"greedy-2opt"`` or ``"greedy"``.
+    min_level_depth_m : levels shallower than this are not planned: the vehicle (1 m high)
+        must be submerged to follow a profile [m].
+    min_path_length_m : an offset path piece shorter than this cannot be followed (about two
+        vehicle lengths); it is dropped and reported [m].
+    reach_factor : an edge point counts as seen when a path passes within this multiple of
+        Ω (plus one grid cell, the resolution of the rock outline); 1.5 covers 90° concave
+        corners, which are √2·Ω from the path.
+    arc_segments : segments per quarter circle when offsetting around convex corners.
+    transit_step_m : sampling step of the transit clearance check [m].
+    two_opt_max_loops : 2-opt is run on levels with at most this many loops (greedy above).
+    simplify_fraction : paths are simplified (Douglas–Peucker) to this fraction of Ω, stored
+        edges to the larger of that and a quarter grid cell.
+    side_probe_m : distance beside an edge or path at which its sides are probed (water or
+        rock, for meshes and for path orientation) [m].
+    report_uncovered_fraction : an edge is reported as partly unreachable when more than this
+        fraction of it is out of reach of every path (narrow passages).
     """
 
     offset_m: float = 5.0
@@ -33,8 +56,19 @@ class PlanParams:
     bottom_depth_m: float | None = None
     launch_ne_m: tuple[float, float] | None = None
     order: str = "deepest-first"
-    speed_mps: float = 0.3
+    speed_mps: float = HorizontalConfig().sway_speed_mps
     clearance_m: float = 1.5
+    transit_speed_mps: float = VehicleConfig().transit_speed_mps
+    edge_order: str = "greedy-2opt"
+    min_level_depth_m: float = 1.0
+    min_path_length_m: float = 3.0
+    reach_factor: float = 1.5
+    arc_segments: int = 8
+    transit_step_m: float = 0.5
+    two_opt_max_loops: int = 60
+    simplify_fraction: float = 0.005
+    side_probe_m: float = 0.02
+    report_uncovered_fraction: float = 0.1
 
 
 @dataclass(frozen=True, eq=False)
@@ -53,6 +87,10 @@ class Loop:
     start_heading_rad : heading at the start, facing the structure [rad].
     length_m : path length [m].
     level_index : index of the level in the plan's level list.
+    n_edges : number of intersection edges this path serves (more than one where the offsets
+        of nearby edges merge: the vehicle cannot pass between them at Ω).
+    contour_closed : True when ``contour`` (the edge) is a closed loop; an open edge (grid
+        boundary, no-data hole) can still give a closed path around it.
     """
 
     depth_m: float
@@ -63,6 +101,14 @@ class Loop:
     start_heading_rad: float
     length_m: float
     level_index: int = 0
+    n_edges: int = 1
+    contour_closed: bool = True
+
+    @property
+    def end(self) -> np.ndarray:
+        """(2,) float: where following ends, ``start`` for a closed loop, the last path point
+        for an open profile [m] north, east."""
+        return self.start if self.closed else self.path[-1]
 
 
 @dataclass(frozen=True, eq=False)
@@ -82,7 +128,16 @@ class Transit:
 
 @dataclass(frozen=True, eq=False)
 class CoveragePlan:
-    """The ordered plan: loops[i] is reached by transits[i] (transits[0] starts at launch)."""
+    """The ordered plan: loops[i] is reached by transits[i] (transits[0] starts at launch).
+
+    delta_lambda_m : level spacing Δλ [m]. levels_m : planned depths in execution order [m].
+    dropped : what was planned away and why (levels outside the data, edges or paths too
+        small to follow at Ω). warnings : other findings (edges only partly reachable,
+        transits that had to leave the straight line).
+    total_path_m : loops plus transits [m]. estimated_duration_s : loops at ``speed_mps``,
+        transits at ``transit_speed_mps`` [s].
+    edge_counts : per level of ``levels_m``, the number of (closed, open) intersection edges.
+    """
 
     params: PlanParams
     delta_lambda_m: float
@@ -92,3 +147,5 @@ class CoveragePlan:
     dropped: tuple[str, ...] = field(default_factory=tuple)
     total_path_m: float = 0.0
     estimated_duration_s: float = 0.0
+    warnings: tuple[str, ...] = field(default_factory=tuple)
+    edge_counts: tuple[tuple[int, int], ...] = field(default_factory=tuple)

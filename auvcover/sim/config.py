@@ -7,7 +7,14 @@ from dataclasses import dataclass
 
 from ..config import field
 
-__all__ = ["PriorConfig", "WorldConfig", "VehicleConfig", "CurrentConfig", "NavigationConfig", "SonarConfig"]
+__all__ = [
+    "PriorConfig",
+    "WorldConfig",
+    "VehicleConfig",
+    "CurrentConfig",
+    "NavigationConfig",
+    "SonarConfig",
+]
 
 
 @dataclass(frozen=True)
@@ -30,8 +37,23 @@ class WorldConfig:
         doc="bathymetry or mesh file (relative to the mission file), or builtin:seamount|pool|c_object|pier",
     )
     z_is_depth: bool = field(False, doc="the world file's z is depth (positive down)")
-    file_frame: str = field("enu", doc="axes of the file: enu (x east, y north) or ned", choices=("enu", "ned"))
+    file_frame: str = field(
+        "enu", doc="axes of the file: enu (x east, y north) or ned", choices=("enu", "ned")
+    )
     prior: PriorConfig = field(default_factory=PriorConfig, doc="prior degradation")
+    clearance_rays: int = field(
+        256, doc="rays from the hull centre sampling the hull-to-world clearance", ge=6
+    )
+    clearance_search_m: float = field(
+        5.0,
+        doc="clearance is searched this far beyond the hull; farther reports this value",
+        gt=0.0,
+    )
+    following_rays: int = field(
+        37,
+        doc="rays of the true-distance fan over ±90° (the vertical full circle uses twice as many)",
+        ge=3,
+    )
 
 
 @dataclass(frozen=True)
@@ -52,7 +74,11 @@ class VehicleConfig:
     heave_tau_s: float = field(1.0, doc="first-order time constant of heave response", gt=0.0)
     yaw_tau_s: float = field(0.8, doc="first-order time constant of yaw-rate response", gt=0.0)
     transit_speed_mps: float = field(0.5, doc="speed used for dive, transit and surfacing", gt=0.0)
-    safety_margin_m: float = field(0.5, doc="true clearance below which a near-miss is logged and the vehicle backs off", ge=0.0)
+    safety_margin_m: float = field(
+        0.5,
+        doc="true clearance below which a near-miss is logged and the vehicle backs off",
+        ge=0.0,
+    )
 
 
 @dataclass(frozen=True)
@@ -74,26 +100,43 @@ class NavigationConfig:
     heading_bias_deg: float = field(0.3, doc="AHRS heading bias (constant)")
     dvl_noise_mps: float = field(0.005, doc="DVL velocity noise std per axis", ge=0.0)
     dvl_scale_error: float = field(0.002, doc="DVL scale-factor error (fraction)", ge=0.0)
-    dvl_dropout_prob: float = field(0.01, doc="probability that a DVL sample is missing", ge=0.0, le=1.0)
+    dvl_dropout_prob: float = field(
+        0.01, doc="probability that a DVL sample is missing", ge=0.0, le=1.0
+    )
     depth_noise_m: float = field(0.02, doc="depth sensor noise std", ge=0.0)
     gps_noise_m: float = field(1.5, doc="GPS position noise std at the surface", ge=0.0)
+    gps_max_depth_m: float = field(
+        0.5, doc="GPS fixes are received only shallower than this", ge=0.0
+    )
+    gps_period_s: float = field(1.0, doc="time between GPS fixes at the surface", gt=0.0)
 
 
 @dataclass(frozen=True)
 class SonarConfig:
     """Mechanically scanning pencil-beam sonar (Tritech SeaKing-like), or a fast profiler."""
 
-    model: str = field("scanning", doc="scanning (one bearing at a time) or multibeam (all bearings at once)", choices=("scanning", "multibeam"))
-    plane: str = field("horizontal", doc="scanned plane of the vehicle", choices=("horizontal", "vertical"))
+    model: str = field(
+        "scanning",
+        doc="scanning (one bearing at a time) or multibeam (all bearings at once)",
+        choices=("scanning", "multibeam"),
+    )
+    plane: str = field(
+        "horizontal", doc="scanned plane of the vehicle", choices=("horizontal", "vertical")
+    )
     sector_deg: float = field(180.0, doc="scanned sector, centred ahead", gt=0.0, le=360.0)
     step_deg: float = field(1.8, doc="step angle (SeaKing: 0.45, 0.9, 1.8)", gt=0.0)
     sector_period_s: float = field(4.0, doc="time for one sweep of the sector", gt=0.0)
+    multibeam_period_s: float = field(
+        0.5, doc="multibeam model: time between pings, each firing all bearings at once", gt=0.0
+    )
     min_range_m: float = field(0.3, doc="minimum range", ge=0.0)
     max_range_m: float = field(20.0, doc="maximum range", gt=0.0)
     beam_width_deg: float = field(3.0, doc="beam cone full angle", ge=0.0)
     rays_per_beam: int = field(5, doc="rays sampling the beam cone (first return counts)", ge=1)
     range_noise_m: float = field(0.05, doc="range noise std", ge=0.0)
-    outlier_prob: float = field(0.01, doc="probability that a return is a random outlier", ge=0.0, le=1.0)
+    outlier_prob: float = field(
+        0.01, doc="probability that a return is a random outlier", ge=0.0, le=1.0
+    )
     dropout_prob: float = field(0.02, doc="probability that a beam has no return", ge=0.0, le=1.0)
     mount_x_m: float = field(0.5, doc="sensor position ahead of the vehicle origin")
     mount_z_m: float = field(-0.3, doc="sensor position below the vehicle origin (negative: above)")
@@ -102,4 +145,6 @@ class SonarConfig:
         from ..errors import MissionError
 
         if self.min_range_m >= self.max_range_m:
-            raise MissionError("min_range_m must be smaller than max_range_m", where=f"{where}.min_range_m")
+            raise MissionError(
+                "min_range_m must be smaller than max_range_m", where=f"{where}.min_range_m"
+            )

@@ -1,0 +1,175 @@
+"""Horizontal profile following (paper §4.1, METHOD.md §4.1): surge, sway and yaw; depth
+is held by :class:`~auvcover.control.hold.DepthHold`.
+
+Rules, in the order they are checked each step:
+
+1. **Turn 90°** (``turn90``): if the *right* region detects a profile whose distance d̂ is
+   less than δh, the vehicle stops and turns 90° clockwise (yaw rate +``turn_rate_degps``)
+   until its heading is within ``turn_tolerance_deg`` of the heading at the start of the turn
+   plus 90°. This moves the front region to where the right region was (concave corners).
+2. **Recovery** (``recovery``): if the *front* region does not detect a profile, or its fit
+   is steeper than ``lost_slope_deg`` (|atan a| — at a convex 90° corner the wall ends and the
+   region sees the next face edge-on, which is no frontal profile), the vehicle
+   traces a circle of radius δh around the point δh ahead, with its surge axis pointing at the
+   centre: sway ``+Vy`` to starboard with yaw rate ``r = −Vy/δh`` (counter-clockwise seen
+   from above, the turn that wraps a convex corner when the structure is on the left of the
+   track). Estimates are ignored for ``recovery_min_sector_deg`` of arc, then the circle goes
+   on until the front region detects a profile again. After ``recovery_max_sector_deg`` the
+   follower reports the profile as lost (:attr:`HorizontalFollower.lost`).
+3. **Follow** (``follow``): with e_hf = δh − d̂ and the front slope ``a`` of the fit
+   ``x = a·y + b`` (body frame, y to starboard), surge ``u = PI(−e_hf)`` (too far → forward),
+   yaw rate ``r = PI(−atan a)`` (a > 0: the wall recedes to starboard, its normal points to
+   port of the bow, so turn to port), and sway ``v = Vy`` when ``|e_hf| <
+   distance_tolerance_m`` and ``|atan a| < slope_tolerance_deg``, else 0.
+
+Both PI integrals are reset when a turn or a recovery ends, since they belonged to the
+previous face of the profile.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Protocol
+
+from .config import HorizontalConfig
+from .pi import PI, wrap_angle
+from .setpoint import Setpoint
+
+__all__ = ["EstimateLike", "HorizontalFollower", "FOLLOW", "TURN90", "RECOVERY"]
+
+FOLLOW = "follow"
+TURN90 = "turn90"
+RECOVERY = "recovery"
+
+
+class EstimateLike(Protocol):
+    """What the followers read of a :class:`~auvcover.estimation.ProfileEstimate`."""
+
+    a: float
+    d: float
+    detected: bool
+    t_newest: float
+
+
+class HorizontalFollower:
+    """The §4.1 behaviour as a small state machine; see the module docstring for the rules.
+
+    Parameters
+    ----------
+    cfg : gains, tolerances and speeds; ``cfg.offset_m`` is δh unless ``offset_m`` is given.
+    offset_m : δh [m] override (the plan's Ω).
+
+    Attributes
+    ----------
+    mode : ``"follow"``, ``"turn90"`` or ``"recovery"``.
+    events : list of ``(kind, detail)`` produced by the last steps; the caller drains it.
+    lost : True once a recovery exceeded ``recovery_max_sector_deg``.
+    """
+
+    def __init__(self, cfg: HorizontalConfig, offset_m: float | None = None):
+        self.cfg = cfg
+        self.offset_m = float(cfg.offset_m if offset_m is None else offset_m)
+        self.surge_pi = PI(cfg.surge_kp, cfg.surge_ki, cfg.surge_max_mps)
+        yaw_max = math.radians(cfg.yaw_rate_max_degps)
+        self.yaw_pi = PI(cfg.yaw_kp, cfg.yaw_ki, yaw_max)
+        self._dist_tol = cfg.distance_tolerance_m
+        self._slope_tol = math.radians(cfg.slope_tolerance_deg)
+        self._turn_rate = math.radians(cfg.turn_rate_degps)
+        self._turn_tol = math.radians(cfg.turn_tolerance_deg)
+        self._rec_min = math.radians(cfg.recovery_min_sector_deg)
+        self._rec_max = math.radians(cfg.recovery_max_sector_deg)
+        self._lost_slope = math.tan(math.radians(min(cfg.lost_slope_deg, 89.999)))
+        self.events: list[tuple[str, dict[str, Any]]] = []
+        self.reset()
+
+    def reset(self) -> None:
+        """Start in ``follow`` with empty integrals."""
+        self.mode = FOLLOW
+        self.lost = False
+        self.surge_pi.reset()
+        self.yaw_pi.reset()
+        self._turn_target = 0.0
+        self._rec_swept = 0.0
+        self._last_psi = 0.0
+        self.e_hf = float("nan")
+        self.slope = float("nan")
+
+    def regulate(self, front: EstimateLike, dt: float) -> tuple[float, float, bool]:
+        """Surge and yaw PIs on the front estimate (no sway): ``(u, r, within_tolerance)``.
+
+        Also used by the executor's approach. Sets :attr:`e_hf` and :attr:`slope` [rad].
+        """
+        e_hf = self.offset_m - front.d
+        slope = math.atan(front.a)
+        self.e_hf = e_hf
+        self.slope = slope
+        u = self.surge_pi.update(-e_hf, dt)
+        r = self.yaw_pi.update(-slope, dt)
+        ok = abs(e_hf) < self._dist_tol and abs(slope) < self._slope_tol
+        return u, r, ok
+
+    def frontal(self, front: EstimateLike) -> bool:
+        """The front region holds a frontal profile: detected and not steeper than allowed."""
+        return bool(front.detected) and abs(front.a) <= self._lost_slope
+
+    def step(
+        self, front: EstimateLike, right: EstimateLike, psi: float, dt: float, t: float
+    ) -> Setpoint:
+        """One control step.
+
+        Parameters
+        ----------
+        front, right : latest estimates of the two regions.
+        psi : estimated heading [rad].
+        dt : step [s]; t : time [s] (stamps events).
+
+        Returns
+        -------
+        Setpoint with u, v, r (w is left to the depth hold).
+        """
+        if self.mode == TURN90:
+            err = wrap_angle(self._turn_target - psi)
+            if abs(err) > self._turn_tol:
+                return Setpoint(0.0, 0.0, float("nan"), math.copysign(self._turn_rate, err), TURN90)
+            self.mode = FOLLOW
+            self.surge_pi.reset()
+            self.yaw_pi.reset()
+            self.events.append(("turn90_end", {}))
+        elif self.mode == RECOVERY:
+            self._rec_swept += abs(wrap_angle(psi - self._last_psi))
+            self._last_psi = psi
+            if self._rec_swept >= self._rec_min and self.frontal(front):
+                self.mode = FOLLOW
+                self.surge_pi.reset()
+                self.yaw_pi.reset()
+                self.events.append(
+                    ("recovery_end", {"sector_deg": round(math.degrees(self._rec_swept), 1)})
+                )
+            else:
+                if self._rec_swept > self._rec_max and not self.lost:
+                    self.lost = True
+                    self.events.append(
+                        ("profile_lost", {"sector_deg": round(math.degrees(self._rec_swept), 1)})
+                    )
+                vy = self.cfg.sway_speed_mps
+                self.e_hf = float("nan")
+                self.slope = float("nan")
+                return Setpoint(0.0, vy, float("nan"), -vy / self.offset_m, RECOVERY)
+
+        if right.detected and right.d < self.offset_m:
+            self.mode = TURN90
+            self._turn_target = wrap_angle(psi + 0.5 * math.pi)
+            self.events.append(("turn90", {"right_d_m": round(float(right.d), 3)}))
+            return Setpoint(0.0, 0.0, float("nan"), self._turn_rate, TURN90)
+        if not self.frontal(front):
+            self.mode = RECOVERY
+            self._rec_swept = 0.0
+            self._last_psi = psi
+            reason = "not_frontal" if front.detected else "undetected"
+            self.events.append(("recovery_start", {"reason": reason}))
+            vy = self.cfg.sway_speed_mps
+            self.e_hf = float("nan")
+            self.slope = float("nan")
+            return Setpoint(0.0, vy, float("nan"), -vy / self.offset_m, RECOVERY)
+        u, r, ok = self.regulate(front, dt)
+        return Setpoint(u, self.cfg.sway_speed_mps if ok else 0.0, float("nan"), r, FOLLOW)

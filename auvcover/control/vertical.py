@@ -1,0 +1,230 @@
+"""Vertical profile following (paper §4.2, METHOD.md §4.2): surge and heave; the heading is
+held (by :func:`~auvcover.control.hold.heading_rate`) at the transect heading, or at the
+transect heading + 180° while the ceiling behaviour is engaged.
+
+Behaviours (body frame, x forward, z down; d̂ and the fit ``a`` come from the region):
+
+``bottom`` (fit z = a·x + b, d̂ = mean z)
+    advance along the fitted tangent ``(1, a)/√(1+a²)`` at ``V``; heave PI on d̂ − δv.
+``cliff`` (fit x = a·z + b, d̂ = mean x)
+    climb along the fitted tangent ``(−a, −1)/√(1+a²)`` at ``V``; surge PI on d̂ − δv.
+``ceiling`` (fit z = a·x + b, d̂ = mean −z)
+    advance along ``(1, a)/√(1+a²)`` at ``V``; heave PI on δv − d̂ (too far → rise).
+``search`` (nothing detected)
+    advance at ``V`` holding the depth at which the search began.
+
+The advance speed is scaled by ``max(0, 1 − |d̂ − δv|/δv)`` so that a behaviour first
+regulates its distance, then moves along the profile (choice: it keeps the vehicle from
+sliding along a profile it is still far from or too close to).
+
+Multiplexer: a behaviour is a candidate while its region detects a profile whose fit is not
+steeper than ``lost_slope_deg`` (a steeper fit is the end of the profile seen edge-on, e.g.
+the lip of a ceiling with the face below it in the region; it must not hold the behaviour
+engaged). With several candidates, ``mux_rule = "nearest"`` (default) picks the region
+whose profile is closest (smallest d̂), the current behaviour keeping control unless another
+is closer by ``mux_hysteresis_m``; ``"onset"`` picks the region whose detection began most
+recently, ties broken by the newest map cell (``t_newest``); ``"newest"`` picks the region
+with the newest cell (``t_newest``) directly. **(choice)** The paper enables "the behaviour
+with the most recent associated profile estimation". Taken literally (newest cell) it
+alternates between bottom and cliff at the sweep period of a scanning sonar, since every
+region receives fresh cells each sweep, and stalls in the corner; read as "the profile that
+appeared last" (onset) it misses a ceiling that was in view long before it came close. The
+profile the vehicle runs into is the closest one, so the default engages the nearest.
+
+Ceiling turn: when ``ceiling`` becomes the selected behaviour the vehicle stops and turns
+180° (``turn180``), then follows the ceiling forward; when the ceiling is no longer selected
+it turns back (``turn180`` again) to the transect heading. During a turn the multiplexer is
+frozen.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+from .config import DepthConfig, VerticalConfig
+from .hold import DepthHold, heading_rate
+from .horizontal import EstimateLike
+from .pi import PI, wrap_angle
+from .setpoint import Setpoint
+
+__all__ = ["VerticalFollower", "REGIONS", "select_behaviour"]
+
+REGIONS = ("bottom", "cliff", "ceiling")
+#: tie-break order when detection onsets and newest cells are equal
+_PRIORITY = {"cliff": 0, "ceiling": 1, "bottom": 2}
+
+
+def select_behaviour(
+    estimates: Mapping[str, EstimateLike],
+    onset: Mapping[str, float],
+    rule: str,
+    max_slope: float = math.inf,
+    current: str = "search",
+    hysteresis_m: float = 0.0,
+) -> str:
+    """The multiplexer: ``"search"`` when no region detects, else the winning region's name.
+
+    Parameters
+    ----------
+    estimates : region name → estimate (``detected``, ``t_newest``).
+    onset : region name → time [s] its current detection began.
+    rule : ``"onset"`` or ``"newest"`` (see the module docstring).
+    max_slope : regions with ``|a|`` above this are no candidates (``tan(lost_slope_deg)``).
+    current, hysteresis_m : ``"nearest"`` rule: the current behaviour keeps control unless
+        another candidate is closer by more than ``hysteresis_m`` [m].
+    """
+    if rule == "nearest":
+        cands = {
+            n: float(e.d)
+            for n in REGIONS
+            if (e := estimates.get(n)) is not None and e.detected and abs(e.a) <= max_slope
+        }
+        if not cands:
+            return "search"
+        best = min(cands, key=lambda n: (cands[n], _PRIORITY[n]))
+        if current in cands and cands[best] > cands[current] - hysteresis_m:
+            return current
+        return best
+    best = "search"
+    best_key: tuple[float, float, int] | None = None
+    for name in REGIONS:
+        est = estimates.get(name)
+        if est is None or not est.detected or not abs(est.a) <= max_slope:
+            continue
+        t_new = float(est.t_newest)
+        primary = onset.get(name, 0.0) if rule == "onset" else t_new
+        key = (primary, t_new, -_PRIORITY[name])
+        if best_key is None or key > best_key:
+            best, best_key = name, key
+    return best
+
+
+class VerticalFollower:
+    """The §4.2 module; see the module docstring for the rules.
+
+    Parameters
+    ----------
+    cfg : vertical gains and speeds; δv = ``offset_m`` or ``cfg.offset_m``.
+    depth_cfg : depth/heading hold gains.
+    heading_rad : transect heading [rad].
+    max_heave_mps : heave limit for the search depth hold [m/s].
+
+    Attributes
+    ----------
+    behaviour : ``search``, ``bottom``, ``cliff``, ``ceiling`` or ``turn180``.
+    flipped : True while the heading is the transect heading + 180° (ceiling following).
+    events : ``(kind, detail)`` list, drained by the caller.
+    """
+
+    def __init__(
+        self,
+        cfg: VerticalConfig,
+        depth_cfg: DepthConfig,
+        heading_rad: float,
+        max_heave_mps: float,
+        offset_m: float | None = None,
+    ):
+        self.cfg = cfg
+        self.offset_m = float(cfg.offset_m if offset_m is None else offset_m)
+        self.heading_rad = float(heading_rad)
+        self.x_pi = PI(cfg.x_kp, cfg.x_ki, cfg.max_speed_mps)
+        self.z_pi = PI(cfg.z_kp, cfg.z_ki, cfg.max_speed_mps)
+        self.depth_hold = DepthHold(depth_cfg, max_heave_mps)
+        self._heading_kp = depth_cfg.heading_kp
+        self._turn_rate = math.radians(cfg.turn_rate_degps)
+        self._turn_tol = math.radians(cfg.turn_tolerance_deg)
+        self._max_slope = math.tan(math.radians(min(cfg.lost_slope_deg, 89.999)))
+        self.events: list[tuple[str, dict[str, Any]]] = []
+        self.behaviour = "search"
+        self.active = "search"
+        self.flipped = False
+        self.turning = False
+        self.error_m = float("nan")
+        self.slope = float("nan")
+        self._onset: dict[str, float] = {}
+        self._search_depth: float | None = None
+
+    @property
+    def heading_ref(self) -> float:
+        """Heading being held [rad]."""
+        return wrap_angle(self.heading_rad + (math.pi if self.flipped else 0.0))
+
+    def _track_onsets(self, estimates: Mapping[str, EstimateLike], t: float) -> None:
+        for name in REGIONS:
+            est = estimates.get(name)
+            if est is not None and est.detected and abs(est.a) <= self._max_slope:
+                self._onset.setdefault(name, t)
+            else:
+                self._onset.pop(name, None)
+
+    def step(
+        self, estimates: Mapping[str, EstimateLike], psi: float, depth_m: float, dt: float, t: float
+    ) -> Setpoint:
+        """One control step: Setpoint with u, v = 0, w, r.
+
+        Parameters
+        ----------
+        estimates : latest ``bottom``, ``cliff``, ``ceiling`` estimates.
+        psi : estimated heading [rad]; depth_m : estimated depth [m].
+        """
+        self._track_onsets(estimates, t)
+        if self.turning:
+            err = wrap_angle(self.heading_ref - psi)
+            if abs(err) > self._turn_tol:
+                self.behaviour = "turn180"
+                return Setpoint(0.0, 0.0, 0.0, math.copysign(self._turn_rate, err), "turn180")
+            self.turning = False
+            self.events.append(("turn180_end", {"flipped": self.flipped}))
+            # detections seen during the turn belong to the new orientation: after engaging,
+            # the ceiling counts as the newest detection; after reverting, all tie (t_newest)
+            self._onset = {
+                n: (t if (n == "ceiling" or not self.flipped) else -math.inf) for n in self._onset
+            }
+        chosen = select_behaviour(
+            estimates,
+            self._onset,
+            self.cfg.mux_rule,
+            self._max_slope,
+            self.active,
+            self.cfg.mux_hysteresis_m,
+        )
+        if (chosen == "ceiling") != self.flipped:
+            self.flipped = chosen == "ceiling"
+            self.turning = True
+            self.behaviour = "turn180"
+            self.events.append(("ceiling_turn", {"engage": self.flipped}))
+            self.x_pi.reset()
+            self.z_pi.reset()
+            err = wrap_angle(self.heading_ref - psi)
+            return Setpoint(0.0, 0.0, 0.0, math.copysign(self._turn_rate, err), "turn180")
+        if chosen != self.active:
+            self.events.append(("behaviour", {"from": self.active, "to": chosen}))
+            self.active = chosen
+            self.x_pi.reset()
+            self.z_pi.reset()
+            self.depth_hold.reset()
+            self._search_depth = depth_m if chosen == "search" else None
+        self.behaviour = chosen
+        r = heading_rate(self.heading_ref, psi, self._heading_kp, self._turn_rate)
+        v_adv = self.cfg.advance_speed_mps
+        if chosen == "search":
+            if self._search_depth is None:
+                self._search_depth = depth_m
+            self.error_m = float("nan")
+            self.slope = float("nan")
+            w = self.depth_hold.step(self._search_depth, depth_m, dt)
+            return Setpoint(v_adv, 0.0, w, r, "search")
+        est = estimates[chosen]
+        a = float(est.a)
+        err = float(est.d) - self.offset_m
+        self.error_m = -err  # δv − d̂, like e_hf
+        self.slope = math.atan(a)
+        n = math.sqrt(1.0 + a * a)
+        adv = v_adv * max(0.0, 1.0 - abs(err) / self.offset_m) / n
+        if chosen == "bottom":
+            return Setpoint(adv, 0.0, adv * a + self.z_pi.update(err, dt), r, "bottom")
+        if chosen == "cliff":
+            return Setpoint(-adv * a + self.x_pi.update(err, dt), 0.0, -adv, r, "cliff")
+        return Setpoint(adv, 0.0, adv * a - self.z_pi.update(err, dt), r, "ceiling")

@@ -1,0 +1,311 @@
+"""Profile estimation on regions of interest (paper §3.2; METHOD.md §3.2).
+
+Regions are boxes in the body frame (x forward, y starboard, z down; origin at the vehicle
+centre, the hull is ``[±L/2] × [±W/2] × [±H/2]``), sized from the hull and the offset δ:
+
+============ ============================= ============================ =====================
+region       normal axis (reach)           along-profile axis           across the plane
+============ ============================= ============================ =====================
+front        x ∈ [L/2, L/2 + kδ]           y ∈ ±(W/2 + m)               z ∈ ±(H/2 + m_o)
+right        y ∈ [W/2, W/2 + kδ]           x ∈ ±(L/2 + m)               z ∈ ±(H/2 + m_o)
+bottom       z ∈ [H/2, H/2 + kδ]           x ∈ ±(L/2 + m)               y ∈ ±(W/2 + m_o)
+cliff        x ∈ [L/2, L/2 + kδ]           z ∈ ±(H/2 + m)               y ∈ ±(W/2 + m_o)
+ceiling      z ∈ [−H/2 − kδ, −H/2]         x ∈ ±(L/2 + m)               y ∈ ±(W/2 + m_o)
+============ ============================= ============================ =====================
+
+with k = ``reach_factor``, m = ``lateral_margin_m``, m_o = ``out_of_plane_margin_m``.
+Horizontal mode uses front and right, vertical mode bottom, cliff and ceiling.
+
+The occupied cells of a region are projected onto the scan plane and a line is fitted by
+ordinary least squares with the corrected formulas, ``a = (NΣuv − ΣuΣv) / (NΣu² − (Σu)²)``,
+``b = (Σv − aΣu) / N``, the independent variable u running along the expected profile so
+that a = 0 means the vehicle is square to it:
+
+- **front**: x = a·y + b. a > 0: the profile recedes to starboard (is farther on the right
+  than on the left); its nearest point is to port, so the vehicle must yaw to port
+  (counter-clockwise, r < 0) by atan(a) to face it: a yaw PI keeping a = 0 commands
+  ``r = −(kp·a + ki·∫a)``. The heading error is −atan(a).
+- **right**: y = a·x + b. a > 0: the profile is farther to starboard ahead than behind.
+- **bottom**: z = a·x + b. a > 0: the bottom gets deeper ahead.
+- **cliff**: x = a·z + b. a > 0: the cliff is farther ahead lower down (leans away below).
+- **ceiling**: z = a·x + b. a > 0: the ceiling comes down (gets deeper) ahead.
+
+d̂ is the distance from the vehicle frame to the profile along the region's normal axis
+(front and cliff: x, right: y, bottom: z, ceiling: −z; positive for a profile on the
+region's side). **(choice, refining METHOD.md's "mean of the normal axis")** it is the fitted
+line evaluated at u = 0, the vehicle's own axis, when the points span it, and at the nearest
+end of their span otherwise (no extrapolation). For balanced points this equals the mean;
+unlike the mean it is not biased by the denser sampling of the near side of an oblique
+profile (measured on a wall at 6 m and −20°: mean 5.89 m, fitted line at u = 0: 5.93 m).
+A region detects a profile when it holds at least ``min_points`` occupied cells and the fit
+is defined (the points spread along u).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..mapping.local_map import LocalMap
+from ..sim.config import VehicleConfig
+from .config import EstimationConfig
+
+__all__ = ["ProfileEstimate", "fit_line", "regions", "ProfileEstimator", "REGION_AXES"]
+
+#: region → (index of the independent axis u, index of the fitted axis v, sign of d̂)
+REGION_AXES: dict[str, tuple[int, int, float]] = {
+    "front": (1, 0, 1.0),
+    "right": (0, 1, 1.0),
+    "bottom": (0, 2, 1.0),
+    "cliff": (2, 0, 1.0),
+    "ceiling": (0, 2, -1.0),
+}
+
+MODE_REGIONS = {"horizontal": ("front", "right"), "vertical": ("bottom", "cliff", "ceiling")}
+
+
+@dataclass(frozen=True)
+class ProfileEstimate:
+    """The profile seen by one region at one time.
+
+    Attributes
+    ----------
+    region : str
+        ``front``, ``right``, ``bottom``, ``cliff`` or ``ceiling``.
+    t : float
+        Time of the estimate [s].
+    a : float
+        Slope of the fitted line (see the module docstring for each region's sign); NaN
+        when not detected.
+    b : float
+        Intercept [m]; NaN when not detected.
+    d : float
+        d̂, distance to the fitted profile along the region's normal axis [m] (see the
+        module docstring); NaN when not detected.
+    n : int
+        Occupied cells in the region.
+    t_newest : float
+        Time of the newest return among those cells [s]; -inf when there are none.
+    detected : bool
+        The region holds at least ``min_points`` cells and the fit is defined.
+    """
+
+    region: str
+    t: float
+    a: float
+    b: float
+    d: float
+    n: int
+    t_newest: float
+    detected: bool
+
+
+def fit_line(u: np.ndarray, v: np.ndarray) -> tuple[float, float]:
+    """Least-squares line v = a·u + b (METHOD.md §3.2, the paper's formulas corrected).
+
+    Parameters
+    ----------
+    u, v : (N,) float
+        Independent and dependent coordinates [m].
+
+    Returns
+    -------
+    (a, b) : tuple of float
+        Slope and intercept; ``(nan, nan)`` when N < 2 or all u are equal (the line is
+        then undefined).
+    """
+    u = np.asarray(u, dtype=float)
+    v = np.asarray(v, dtype=float)
+    n = u.size
+    if n < 2:
+        return math.nan, math.nan
+    su, sv = float(u.sum()), float(v.sum())
+    suu, suv = float(u @ u), float(u @ v)
+    den = n * suu - su * su
+    if den <= 1e-12 * n * max(suu, 1e-12):
+        return math.nan, math.nan
+    a = (n * suv - su * sv) / den
+    return a, (sv - a * su) / n
+
+
+def regions(
+    mode: str, vehicle: VehicleConfig, offset_m: float, cfg: EstimationConfig
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Body-frame boxes of the regions of interest of a following mode.
+
+    Parameters
+    ----------
+    mode : str
+        ``"horizontal"`` (front, right) or ``"vertical"`` (bottom, cliff, ceiling).
+    vehicle : VehicleConfig
+        Hull size.
+    offset_m : float
+        Desired offset δ [m].
+    cfg : EstimationConfig
+        ``reach_factor``, ``lateral_margin_m``, ``out_of_plane_margin_m``.
+
+    Returns
+    -------
+    dict of str → (lo, hi)
+        (3,) float corners [m] in the body frame, x fwd, y stbd, z down.
+    """
+    if mode not in MODE_REGIONS:
+        raise ValueError(f"mode must be 'horizontal' or 'vertical', got {mode!r}")
+    hl, hw, hh = 0.5 * vehicle.length_m, 0.5 * vehicle.width_m, 0.5 * vehicle.height_m
+    reach = cfg.reach_factor * offset_m
+    m, mo = cfg.lateral_margin_m, cfg.out_of_plane_margin_m
+    boxes = {
+        "front": ([hl, -hw - m, -hh - mo], [hl + reach, hw + m, hh + mo]),
+        "right": ([-hl - m, hw, -hh - mo], [hl + m, hw + reach, hh + mo]),
+        "bottom": ([-hl - m, -hw - mo, hh], [hl + m, hw + mo, hh + reach]),
+        "cliff": ([hl, -hw - mo, -hh - m], [hl + reach, hw + mo, hh + m]),
+        "ceiling": ([-hl - m, -hw - mo, -hh - reach], [hl + m, hw + mo, -hh]),
+    }
+    return {
+        name: (np.array(boxes[name][0], dtype=float), np.array(boxes[name][1], dtype=float))
+        for name in MODE_REGIONS[mode]
+    }
+
+
+def estimate_region(
+    region: str, pts: np.ndarray, times: np.ndarray, t: float, min_points: int
+) -> ProfileEstimate:
+    """Fit one region's points (body frame, already inside its box).
+
+    Parameters
+    ----------
+    region : str
+        Region name (a key of :data:`REGION_AXES`).
+    pts : (n, 3) float
+        Occupied cell centres in the body frame [m].
+    times : (n,) float
+        Newest-return time of each cell [s].
+    t : float
+        Time of the estimate [s].
+    min_points : int
+        Cells needed to detect a profile.
+    """
+    iu, iv, sign = REGION_AXES[region]
+    n = len(pts)
+    t_newest = float(times.max()) if n else -math.inf
+    if n < min_points:
+        return ProfileEstimate(region, t, math.nan, math.nan, math.nan, n, t_newest, False)
+    a, b = fit_line(pts[:, iu], pts[:, iv])
+    if not math.isfinite(a):
+        return ProfileEstimate(region, t, math.nan, math.nan, math.nan, n, t_newest, False)
+    u0 = min(max(0.0, float(pts[:, iu].min())), float(pts[:, iu].max()))
+    return ProfileEstimate(region, t, a, b, sign * (a * u0 + b), n, t_newest, True)
+
+
+# moment features [x y z xx yy zz xy xz yz 1] as products of columns of [x y z 1]
+_F1 = [0, 1, 2, 0, 1, 2, 0, 0, 1, 3]
+_F2 = [3, 3, 3, 0, 1, 2, 1, 2, 2, 3]
+_PAIR = {(0, 1): 6, (1, 0): 6, (0, 2): 7, (2, 0): 7, (1, 2): 8, (2, 1): 8}
+
+
+def _estimate_from_sums(
+    region: str,
+    sums: list[float],
+    t_newest: float,
+    t: float,
+    min_points: int,
+    u_span: tuple[float, float],
+) -> ProfileEstimate:
+    """:func:`estimate_region` from the moment sums [x y z xx yy zz xy xz yz n] of its
+    points and the span (min, max) of their independent coordinate.
+
+    Same corrected least-squares formulas as :func:`fit_line`, evaluated on sums.
+    """
+    iu, iv, sign = REGION_AXES[region]
+    n = round(sums[9])
+    if n < min_points:
+        return ProfileEstimate(region, t, math.nan, math.nan, math.nan, n, t_newest, False)
+    su, sv, suu, suv = sums[iu], sums[iv], sums[3 + iu], sums[_PAIR[iu, iv]]
+    den = n * suu - su * su
+    if den <= 1e-12 * n * max(suu, 1e-12):
+        return ProfileEstimate(region, t, math.nan, math.nan, math.nan, n, t_newest, False)
+    a = (n * suv - su * sv) / den
+    b = (sv - a * su) / n
+    u0 = min(max(0.0, u_span[0]), u_span[1])
+    return ProfileEstimate(region, t, a, b, sign * (a * u0 + b), n, t_newest, True)
+
+
+class ProfileEstimator:
+    """Profile estimates of a following mode's regions, every ``update_period_s``.
+
+    Parameters
+    ----------
+    mode : str
+        ``"horizontal"`` or ``"vertical"``.
+    offset_m : float
+        Desired offset δ [m] (sizes the regions).
+    vehicle : VehicleConfig
+        Hull size.
+    cfg : EstimationConfig
+        Region sizes, ``min_points``, ``update_period_s``.
+    """
+
+    def __init__(
+        self, mode: str, offset_m: float, vehicle: VehicleConfig, cfg: EstimationConfig
+    ) -> None:
+        self.mode = mode
+        self.cfg = cfg
+        self.boxes = regions(mode, vehicle, offset_m, cfg)
+        los = np.array([lo for lo, _ in self.boxes.values()])
+        his = np.array([hi for _, hi in self.boxes.values()])
+        self._lo, self._hi = los.min(axis=0), his.max(axis=0)
+        self._los, self._his = los, his
+        self._iu = [REGION_AXES[name][0] for name in self.boxes]
+        self._bounds = np.concatenate([los, -his], axis=1)  # (R, 6): p >= lo and -p >= -hi
+        self._t_last = -math.inf
+        self.last: dict[str, ProfileEstimate] = {}
+
+    def update(self, local_map: LocalMap, eta: np.ndarray, t: float) -> dict[str, ProfileEstimate]:
+        """Estimates of every region, recomputed when ``update_period_s`` has elapsed.
+
+        Parameters
+        ----------
+        local_map : LocalMap
+            The map to query.
+        eta : (4,) float
+            Navigation estimate of the pose (defines the body frame).
+        t : float
+            Current time [s].
+
+        Returns
+        -------
+        dict of str → ProfileEstimate
+            One entry per region of the mode; between updates, the last estimates.
+        """
+        if self.last and t - self._t_last < self.cfg.update_period_s - 1e-9:
+            return self.last
+        pts, times = local_map.cells_in_box(eta, self._lo, self._hi)
+        out = {}
+        if len(pts) == 0:
+            for name in self.boxes:
+                out[name] = ProfileEstimate(
+                    name, t, math.nan, math.nan, math.nan, 0, -math.inf, False
+                )
+        else:
+            # every region's sums in one product: masks (R, n) @ [x y z xx yy zz xy xz yz 1]
+            n = len(pts)
+            q = np.empty((n, 4))
+            q[:, :3] = pts
+            q[:, 3] = 1.0
+            signed = np.concatenate([pts, -pts], axis=1)
+            inside = (signed[None] >= self._bounds[:, None]).all(axis=2)
+            sums = (inside @ (q[:, _F1] * q[:, _F2])).tolist()
+            # newest time and the span of the independent coordinate, per region
+            u = q[:, self._iu].T  # (R, n)
+            ext = np.where(
+                inside[:, :, None], np.stack([np.broadcast_to(times, u.shape), -u, u], 2), -math.inf
+            )
+            for name, srow, (tn, mu0, u1) in zip(
+                self.boxes, sums, ext.max(axis=1).tolist(), strict=True
+            ):
+                out[name] = _estimate_from_sums(name, srow, tn, t, self.cfg.min_points, (-mu0, u1))
+        self._t_last = t
+        self.last = out
+        return out

@@ -1,0 +1,537 @@
+"""The task executor (paper §5.2 and §6.1, METHOD.md §5 "on-line"): a state machine that
+flies a mission from the surface to the last loop and back, calling the profile following
+modules. It sees only the navigation estimate and the profile estimates, never the truth.
+
+Coverage missions (``type: coverage``), states and rules:
+
+``dive`` / ``transit``
+    Fly the waypoints of ``plan.transits[i]`` (``dive`` for the first one, from the launch
+    point at the surface) in straight 3D segments at ``vehicle.transit_speed_mps``. A waypoint
+    is reached when the estimated position is within ``executor.waypoint_tolerance_m``. On
+    legs longer than ``executor.transit_face_distance_m`` the vehicle faces its direction of
+    travel; within that distance of the loop's start point it turns to the loop's
+    ``start_heading`` (facing the structure). On that last leg, as soon as the front region
+    detects a profile closer than δh + ``executor.approach_engage_margin_m``, the transit
+    ends and ``approach`` begins: the start point was planned on the prior and is reached
+    by dead reckoning, the real structure is what counts. The local map is reset at the start of each
+    transit: cells of the previous level would only mislead the regions.
+``approach``
+    At the start point and depth: while the front region detects nothing, creep forward at
+    ``executor.approach_speed_mps`` holding the start heading; once it detects a profile, the
+    surge and yaw PIs of the horizontal follower regulate to δh (no sway) until ``|e_hf|`` and
+    ``|atan a|`` are within the follower's tolerances, which starts ``follow``. After
+    ``executor.approach_timeout_s`` the loop is skipped (``approach_timeout``).
+``follow``
+    The horizontal follower (§4.1) with depth hold at the loop's depth. Loop closure is
+    decided from the navigation estimate, relative to the *estimated position where
+    following began*, p0, and the heading there, ψ0 (not the planned start point, which
+    lies on the prior's path and may be off the real one). A lap is complete when all of:
+
+    1. the along-track distance travelled since the lap began (sum of estimated horizontal
+       displacements) is at least ``closure_min_fraction`` × the planned loop length;
+    2. the track has left the start neighbourhood: at some time during the lap it was farther
+       than 2 × ``closure_radius_m`` from p0;
+    3. the vehicle is back: either within ``closure_radius_m`` of p0, or it crosses the *start
+       gate*, the segment through p0 along ψ0 of half-length 2 × ``closure_radius_m``, in the
+       direction of advance (port → starboard side of the gate).
+
+    (1) keeps a loop that passes near its own start from closing early, (2) keeps the first
+    metres of the lap from counting, and the gate in (3) catches a return that misses the
+    closure circle (different offset on the way back, navigation drift). ``executor.laps``
+    laps are flown per closed loop. An open edge (``closed: false``) is followed until the
+    estimated position is within ``closure_radius_m`` of the path's last point (after (1) with
+    half the fraction and (2)), or until the follower gives up its recovery circle (the
+    profile ended). A loop not finished within ``executor.loop_timeout_s`` is abandoned
+    (``loop_timeout``); a closed loop whose profile is lost for good is abandoned
+    (``profile_lost``).
+``surface``
+    After the last loop, rise vertically at transit speed holding the heading until the
+    estimated depth is shallower than ``executor.surface_depth_m``, then ``done``. While a
+    ``ceiling`` region detects something above (vertical missions), move forward out from
+    under it first.
+
+Transect missions (``type: transect``, vertical following, the paper's C-object run):
+``dive`` vertically from the surface above ``transect.start_ne_m`` to ``start_depth_m``
+holding ``heading_deg``, then ``follow`` with the vertical follower (§4.2) until the
+estimated 3D path length travelled along the profile reaches ``transect.length_m``, then
+``surface``. The transect counts as the mission's one loop.
+
+The mission is aborted (``aborted``) after ``executor.mission_timeout_s``.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..control.hold import DepthHold, goto_setpoint, heading_rate
+from ..control.horizontal import RECOVERY, HorizontalFollower
+from ..control.setpoint import Setpoint, merge_setpoints, vehicle_limits
+from ..control.vertical import VerticalFollower
+from ..planning.types import Loop
+from .schema import Mission
+
+__all__ = [
+    "Undetected",
+    "UNDETECTED",
+    "Executor",
+    "CoverageExecutor",
+    "TransectExecutor",
+    "make_executor",
+    "STATES",
+]
+
+STATES = ("dive", "approach", "follow", "transit", "surface", "done", "aborted")
+_NAN = float("nan")
+
+
+@dataclass(frozen=True)
+class Undetected:
+    """Estimate placeholder before a region's first update."""
+
+    region: str = ""
+    t: float = _NAN
+    a: float = _NAN
+    b: float = _NAN
+    d: float = _NAN
+    n: int = 0
+    t_newest: float = _NAN
+    detected: bool = False
+
+
+UNDETECTED = Undetected()
+
+
+class Executor(ABC):
+    """Common parts: state, events, telemetry of the active follower, limits.
+
+    Attributes
+    ----------
+    state : one of :data:`STATES`.
+    behaviour : name of the active behaviour (``dive``, ``transit``, ``approach``,
+        ``follow``, ``turn90``, ``recovery``, ``bottom``, ``cliff``, ``ceiling``, ``search``,
+        ``turn180``, ``surface``, ``done``).
+    loop_index : index in ``plan.loops`` (-1 outside loops); lap : lap being flown.
+    plane : following plane, ``"horizontal"`` or ``"vertical"`` (sonar and true distance).
+    offset_m, d_est_m, e_hf_m, slope_rad : δ in force and the active region's d̂, δ − d̂ and
+        atan(a) (NaN when not following).
+    completed_loops, planned_loops : counts.
+    reset_map : set when the runner should clear the local map (read and cleared by it).
+    events : ``(kind, detail)`` list, drained by the runner.
+    """
+
+    plane = "horizontal"
+
+    def __init__(self, mission: Mission):
+        self.mission = mission
+        self.cfg = mission.executor
+        self.state = "dive"
+        self.behaviour = "dive"
+        self.loop_index = -1
+        self.lap = 0
+        self.completed_loops = 0
+        self.planned_loops = 0
+        self.offset_m = _NAN
+        self.d_est_m = _NAN
+        self.e_hf_m = _NAN
+        self.slope_rad = _NAN
+        self.reset_map = False
+        self.reason = ""
+        self.events: list[tuple[str, dict[str, Any]]] = []
+        self._limits = vehicle_limits(mission.vehicle)
+        dc = mission.control.depth
+        self._heading_kp = dc.heading_kp
+        self._r_max = math.radians(dc.heading_rate_max_degps)
+        self.depth_hold = DepthHold(dc, mission.vehicle.max_heave_mps)
+        self._speed = mission.vehicle.transit_speed_mps
+
+    @property
+    def finished(self) -> bool:
+        return self.state in ("done", "aborted")
+
+    def _set_state(self, state: str, t: float, **detail: Any) -> None:
+        if state != self.state:
+            self.events.append(("state", {"from": self.state, "to": state, **detail}))
+            self.state = state
+
+    def _clear_following(self) -> None:
+        self.offset_m = self.d_est_m = self.e_hf_m = self.slope_rad = _NAN
+
+    def _merge(self, *sps: Setpoint) -> np.ndarray:
+        return merge_setpoints(sps, self._limits)
+
+    def abort(self, t: float, reason: str) -> None:
+        """Stop the mission (the runner keeps the vehicle hovering)."""
+        if self.finished:
+            return
+        self.reason = reason
+        self.events.append(("abort", {"reason": reason}))
+        self._set_state("aborted", t)
+        self.behaviour = "aborted"
+        self._clear_following()
+
+    def _surface(self, eta: np.ndarray, dt: float, est: dict[str, Any] | None = None) -> np.ndarray:
+        self.behaviour = "surface"
+        r = heading_rate(self._surface_heading, float(eta[3]), self._heading_kp, self._r_max)
+        ceiling = (est or {}).get("ceiling", UNDETECTED)
+        if ceiling.detected:
+            # under an overhang (vertical missions map what is above): move out first
+            return self._merge(Setpoint(self._speed, 0.0, 0.0, r, "surface"))
+        w = -self._speed
+        if float(eta[2]) < self.cfg.surface_depth_m:
+            self._set_state("done", 0.0)
+            self.behaviour = "done"
+            self.events.append(("mission_complete", {"completed_loops": self.completed_loops}))
+            return np.zeros(4)
+        return self._merge(Setpoint(0.0, 0.0, w, r, "surface"))
+
+    def step(self, t: float, dt: float, eta: np.ndarray, estimates: dict[str, Any]) -> np.ndarray:
+        """One decision: the velocity setpoint (4,) u, v, w [m/s], r [rad/s] for the vehicle.
+
+        Parameters
+        ----------
+        t : time [s]; dt : step [s].
+        eta : (4,) navigation estimate n, e, d [m], ψ [rad].
+        estimates : region name → latest profile estimate (missing regions: undetected).
+        """
+        if self.finished:
+            return np.zeros(4)
+        if t >= self.cfg.mission_timeout_s:
+            self.abort(t, "mission_timeout")
+            return np.zeros(4)
+        return self._step(t, dt, eta, estimates)
+
+    @abstractmethod
+    def _step(self, t: float, dt: float, eta: np.ndarray, estimates: dict[str, Any]) -> np.ndarray:
+        """The state machine of the mission type."""
+
+
+class CoverageExecutor(Executor):
+    """Coverage missions: dive, approach, follow (×laps), transit … surface. See module doc."""
+
+    plane = "horizontal"
+
+    def __init__(self, mission: Mission):
+        super().__init__(mission)
+        plan = mission.plan
+        if plan is None:
+            raise ValueError("a coverage mission needs a plan")
+        self.plan = plan
+        self.planned_loops = len(plan.loops)
+        hc = mission.control.horizontal
+        self.follower = HorizontalFollower(hc, offset_m=plan.params.offset_m)
+        self.loop_index = 0
+        self._surface_heading = plan.loops[0].start_heading_rad
+        self._begin_transit(0, 0.0, first=True)
+
+    # -- transit / dive -------------------------------------------------------------------
+    def _waypoints(self, i: int) -> np.ndarray:
+        loop = self.plan.loops[i]
+        end = np.array([loop.start[0], loop.start[1], loop.depth_m])
+        if i < len(self.plan.transits) and len(self.plan.transits[i].waypoints):
+            wp = np.asarray(self.plan.transits[i].waypoints, dtype=float)
+            if np.linalg.norm(wp[-1] - end) > 1e-6:
+                wp = np.vstack([wp, end])
+            return wp
+        return end[None, :]
+
+    def _begin_transit(self, i: int, t: float, first: bool = False) -> None:
+        self.loop_index = i
+        self.lap = 0
+        self._wp = self._waypoints(i)
+        # the first waypoint of a transit is where the previous one ended; skip it unless it
+        # is the only one
+        self._wp_i = 1 if len(self._wp) > 1 else 0
+        self._t_phase = t
+        self.reset_map = True
+        self.follower.reset()
+        self._clear_following()
+        state = "dive" if first else "transit"
+        self._set_state(state, t, loop=i)
+        self.behaviour = state
+        self.events.append(("transit_start", {"loop": i, "waypoints": len(self._wp)}))
+
+    def _transit(self, t: float, dt: float, eta: np.ndarray, est: dict[str, Any]) -> np.ndarray:
+        loop = self.plan.loops[self.loop_index]
+        target = self._wp[self._wp_i]
+        pos = eta[:3]
+        last_leg = self._wp_i == len(self._wp) - 1
+        front = est.get("front", UNDETECTED)
+        if (
+            last_leg
+            and front.detected
+            and float(front.d) < self.follower.offset_m + self.cfg.approach_engage_margin_m
+            and math.hypot(target[0] - eta[0], target[1] - eta[1])
+            <= self.cfg.transit_face_distance_m
+        ):
+            # the real structure is already at about δh: the start point (planned on the
+            # prior, reached by dead reckoning) does not matter any more
+            self._begin_approach(t)
+            return self._approach(t, dt, eta, est)
+        if np.linalg.norm(target - pos) <= self.cfg.waypoint_tolerance_m:
+            if self._wp_i + 1 < len(self._wp):
+                self._wp_i += 1
+                target = self._wp[self._wp_i]
+            else:
+                self._begin_approach(t)
+                return self._approach(t, dt, eta, {})
+        end = self._wp[-1]
+        horiz = math.hypot(target[0] - eta[0], target[1] - eta[1])
+        near_end = math.hypot(end[0] - eta[0], end[1] - eta[1]) <= self.cfg.transit_face_distance_m
+        if horiz > self.cfg.transit_face_distance_m and not near_end:
+            psi_ref = math.atan2(target[1] - eta[1], target[0] - eta[0])
+        else:
+            psi_ref = loop.start_heading_rad
+        sp = goto_setpoint(
+            (float(eta[0]), float(eta[1]), float(eta[2]), float(eta[3])),
+            (float(target[0]), float(target[1]), float(target[2])),
+            self._speed,
+            psi_ref,
+            self._heading_kp,
+            self._r_max,
+            self.cfg.waypoint_slow_radius_m,
+        )
+        return self._merge(sp)
+
+    # -- approach -------------------------------------------------------------------------
+    def _begin_approach(self, t: float) -> None:
+        self._set_state("approach", t, loop=self.loop_index)
+        self.behaviour = "approach"
+        self._t_phase = t
+        self.follower.reset()
+        self.depth_hold.reset()
+
+    def _approach(self, t: float, dt: float, eta: np.ndarray, est: dict[str, Any]) -> np.ndarray:
+        loop = self.plan.loops[self.loop_index]
+        self.behaviour = "approach"
+        if t - self._t_phase > self.cfg.approach_timeout_s:
+            self.events.append(("approach_timeout", {"loop": self.loop_index}))
+            self._next_loop(t)
+            return np.zeros(4)
+        w = self.depth_hold.step(loop.depth_m, float(eta[2]), dt)
+        front = est.get("front", UNDETECTED)
+        self.offset_m = self.follower.offset_m
+        if not front.detected:
+            r = heading_rate(loop.start_heading_rad, float(eta[3]), self._heading_kp, self._r_max)
+            self.d_est_m = self.e_hf_m = self.slope_rad = _NAN
+            return self._merge(Setpoint(self.cfg.approach_speed_mps, 0.0, w, r, "approach"))
+        u, r, ok = self.follower.regulate(front, dt)
+        self.d_est_m = float(front.d)
+        self.e_hf_m = self.follower.e_hf
+        self.slope_rad = self.follower.slope
+        if ok:
+            self._begin_follow(t, eta)
+        return self._merge(Setpoint(u, 0.0, w, r, "approach"))
+
+    # -- follow ---------------------------------------------------------------------------
+    def _begin_follow(self, t: float, eta: np.ndarray) -> None:
+        self._set_state("follow", t, loop=self.loop_index)
+        self.behaviour = "follow"
+        self._t_loop = t
+        self._p0 = np.array(eta[:2], dtype=float)
+        psi0 = float(eta[3])
+        self._fwd0 = np.array([math.cos(psi0), math.sin(psi0)])
+        self._stbd0 = np.array([-math.sin(psi0), math.cos(psi0)])
+        self._begin_lap(t)
+        self.events.append(
+            (
+                "loop_start",
+                {
+                    "loop": self.loop_index,
+                    "depth_m": round(self.plan.loops[self.loop_index].depth_m, 3),
+                },
+            )
+        )
+
+    def _begin_lap(self, t: float) -> None:
+        self._travelled = 0.0
+        self._left = False
+        self._last_p = self._p0.copy()
+        self._lat_prev = 0.0
+
+    def _closure(self, loop: Loop, p: np.ndarray) -> bool:
+        cfg = self.cfg
+        rel = p - self._p0
+        dist = math.hypot(rel[0], rel[1])
+        if dist > 2.0 * cfg.closure_radius_m:
+            self._left = True
+        lat = float(rel @ self._stbd0)
+        along = float(rel @ self._fwd0)
+        crossed = self._lat_prev < 0.0 <= lat and abs(along) <= 2.0 * cfg.closure_radius_m
+        self._lat_prev = lat
+        if not self._left:
+            return False
+        if loop.closed:
+            if self._travelled < cfg.closure_min_fraction * loop.length_m:
+                return False
+            return dist <= cfg.closure_radius_m or crossed
+        if self._travelled < 0.5 * cfg.closure_min_fraction * loop.length_m:
+            return False
+        end = loop.path[-1]
+        return math.hypot(p[0] - end[0], p[1] - end[1]) <= cfg.closure_radius_m
+
+    def _follow(self, t: float, dt: float, eta: np.ndarray, est: dict[str, Any]) -> np.ndarray:
+        loop = self.plan.loops[self.loop_index]
+        p = eta[:2]
+        step = p - self._last_p
+        self._travelled += math.hypot(step[0], step[1])
+        self._last_p = np.array(p, dtype=float)
+        if t - self._t_loop > self.cfg.loop_timeout_s:
+            self.events.append(("loop_timeout", {"loop": self.loop_index, "lap": self.lap}))
+            self._next_loop(t)
+            return np.zeros(4)
+        if self._closure(loop, p):
+            self.events.append(
+                (
+                    "loop_complete",
+                    {
+                        "loop": self.loop_index,
+                        "lap": self.lap,
+                        "travelled_m": round(self._travelled, 1),
+                    },
+                )
+            )
+            self.lap += 1
+            if not loop.closed or self.lap >= self.cfg.laps:
+                self.completed_loops += 1
+                self._next_loop(t)
+                return np.zeros(4)
+            self._begin_lap(t)
+        if self.follower.lost:
+            if not loop.closed:
+                self.events.append(
+                    ("loop_complete", {"loop": self.loop_index, "lap": self.lap, "edge_end": True})
+                )
+                self.completed_loops += 1
+            else:
+                self.events.append(("profile_lost", {"loop": self.loop_index}))
+            self._next_loop(t)
+            return np.zeros(4)
+        front = est.get("front", UNDETECTED)
+        right = est.get("right", UNDETECTED)
+        sp = self.follower.step(front, right, float(eta[3]), dt, t)
+        self.events.extend(self.follower.events)
+        self.follower.events.clear()
+        self.behaviour = self.follower.mode
+        self.offset_m = self.follower.offset_m
+        if self.follower.mode == RECOVERY or not front.detected:
+            self.d_est_m = self.e_hf_m = self.slope_rad = _NAN
+        else:
+            self.d_est_m = float(front.d)
+            self.e_hf_m = self.follower.offset_m - float(front.d)
+            self.slope_rad = math.atan(float(front.a))
+        w = self.depth_hold.step(loop.depth_m, float(eta[2]), dt)
+        return self._merge(sp, Setpoint(w=w, source="depth"))
+
+    def _next_loop(self, t: float) -> None:
+        nxt = self.loop_index + 1
+        if nxt < len(self.plan.loops):
+            self._begin_transit(nxt, t)
+        else:
+            self._set_state("surface", t)
+            self.behaviour = "surface"
+            self.loop_index = -1
+            self._clear_following()
+
+    def _step(self, t: float, dt: float, eta: np.ndarray, estimates: dict[str, Any]) -> np.ndarray:
+        st = self.state
+        if st in ("dive", "transit"):
+            return self._transit(t, dt, eta, estimates)
+        if st == "approach":
+            return self._approach(t, dt, eta, estimates)
+        if st == "follow":
+            return self._follow(t, dt, eta, estimates)
+        return self._surface(eta, dt, estimates)
+
+
+class TransectExecutor(Executor):
+    """Transect missions: dive, vertical following for ``length_m``, surface. See module doc."""
+
+    plane = "vertical"
+
+    def __init__(self, mission: Mission):
+        super().__init__(mission)
+        tr = mission.transect
+        self.planned_loops = 1
+        self.loop_index = -1
+        self.heading_rad = math.radians(tr.heading_deg)
+        self._surface_heading = self.heading_rad
+        vc = mission.control.vertical
+        self.follower = VerticalFollower(
+            vc, mission.control.depth, self.heading_rad, mission.vehicle.max_heave_mps
+        )
+        self._start = np.array([tr.start_ne_m[0], tr.start_ne_m[1], tr.start_depth_m])
+        self.events.append(("transit_start", {"loop": 0, "waypoints": 1}))
+
+    def _step(self, t: float, dt: float, eta: np.ndarray, estimates: dict[str, Any]) -> np.ndarray:
+        cfg = self.cfg
+        if self.state == "dive":
+            if np.linalg.norm(self._start - eta[:3]) <= cfg.waypoint_tolerance_m:
+                self._set_state("follow", t, loop=0)
+                self.loop_index = 0
+                self._t_loop = t
+                self._travelled = 0.0
+                self._last = np.array(eta[:3], dtype=float)
+                self.events.append(
+                    ("loop_start", {"loop": 0, "depth_m": round(float(self._start[2]), 3)})
+                )
+            else:
+                sp = goto_setpoint(
+                    tuple(float(x) for x in eta),
+                    tuple(float(x) for x in self._start),
+                    self._speed,
+                    self.heading_rad,
+                    self._heading_kp,
+                    self._r_max,
+                    cfg.waypoint_slow_radius_m,
+                )
+                return self._merge(sp)
+        if self.state == "follow":
+            step = eta[:3] - self._last
+            self._travelled += float(math.sqrt(step @ step))
+            self._last = np.array(eta[:3], dtype=float)
+            if self._travelled >= self.mission.transect.length_m:
+                self.events.append(
+                    (
+                        "loop_complete",
+                        {"loop": 0, "lap": 0, "travelled_m": round(self._travelled, 1)},
+                    )
+                )
+                self.completed_loops = 1
+                self._end_follow(t)
+            elif t - self._t_loop > cfg.loop_timeout_s:
+                self.events.append(("loop_timeout", {"loop": 0, "lap": 0}))
+                self._end_follow(t)
+            else:
+                f = self.follower
+                sp = f.step(estimates, float(eta[3]), float(eta[2]), dt, t)
+                self.events.extend(f.events)
+                f.events.clear()
+                self.behaviour = f.behaviour
+                self.offset_m = f.offset_m
+                if f.behaviour in ("bottom", "cliff", "ceiling"):
+                    e = estimates[f.behaviour]
+                    self.d_est_m = float(e.d)
+                    self.e_hf_m = f.error_m
+                    self.slope_rad = f.slope
+                else:
+                    self.d_est_m = self.e_hf_m = self.slope_rad = _NAN
+                return self._merge(sp)
+        return self._surface(eta, dt, estimates)
+
+    def _end_follow(self, t: float) -> None:
+        self._set_state("surface", t)
+        self.loop_index = -1
+        self._surface_heading = self.follower.heading_ref
+        self._clear_following()
+
+
+def make_executor(mission: Mission) -> Executor:
+    """The executor for the mission's ``type``."""
+    if mission.type == "transect":
+        return TransectExecutor(mission)
+    return CoverageExecutor(mission)

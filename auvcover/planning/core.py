@@ -1,0 +1,193 @@
+"""``plan(bathy, params) -> CoveragePlan``: the off-line coverage planning phase
+(METHOD.md §5, paper §5.1).
+
+Composition of the planning stages, each a pure function in its own module:
+levels (:mod:`.levels`) → slicing (:mod:`.slicing`) → offset paths and edge service
+(:mod:`.offset`) → start points and order (:mod:`.ordering`) → transits (:mod:`.transits`)
+→ estimates.
+
+Default launch point: the surface above the deepest point of the prior (the deepest grid
+node, or the centroid of the deepest mesh triangle). On a seabed that is open water, whatever
+the file's extent and origin; set ``launch_ne_m`` to plan from a real launch site.
+"""
+
+from __future__ import annotations
+
+import functools
+import logging
+
+import numpy as np
+import shapely
+
+from ..bathymetry.core import Bathymetry
+from ..errors import PlanningError
+from .levels import delta_lambda, select_levels, validate_params
+from .offset import assign_edges, offset_paths
+from .ordering import chain, make_orderer, reroll
+from .slicing import make_slicer
+from .transits import make_clearance, plan_transit
+from .types import CoveragePlan, Loop, PlanParams, Transit
+
+__all__ = ["plan", "default_launch", "start_heading"]
+
+log = logging.getLogger(__name__)
+
+
+def default_launch(bathy: Bathymetry) -> np.ndarray:
+    """(2,) float: (north, east) above the deepest point of the prior [m]."""
+    if bathy.is_grid:
+        i, j = np.unravel_index(np.nanargmax(bathy.depth), bathy.depth.shape)
+        return np.array([bathy.north[i], bathy.east[j]], dtype=float)
+    tri = bathy.mesh.triangles
+    k = int(np.argmax(tri[:, :, 2].mean(axis=1)))
+    return tri[k, :, :2].mean(axis=0).astype(float)
+
+
+def start_heading(path: np.ndarray) -> float:
+    """Heading [rad] in [0, 2π) facing the structure at the path's first point.
+
+    The structure is on the left of the track, and the vehicle faces it while advancing to
+    starboard, so its heading is the track heading − 90° (0 = north, clockwise).
+    """
+    d = path[1] - path[0]
+    track = np.arctan2(d[1], d[0])
+    return float((track - 0.5 * np.pi) % (2.0 * np.pi))
+
+
+def _simplified(points: np.ndarray, tol_m: float) -> np.ndarray:
+    """``points`` (n, 2) simplified by Douglas–Peucker to ``tol_m`` [m] (ends kept)."""
+    if tol_m <= 0 or len(points) < 3:
+        return points
+    return np.asarray(shapely.simplify(shapely.LineString(points), tol_m).coords)
+
+
+def _where(p: np.ndarray) -> str:
+    return f"({p[0]:.1f}, {p[1]:.1f}) m"
+
+
+def plan(bathy: Bathymetry, params: PlanParams) -> CoveragePlan:
+    """Plan the coverage of the structure in ``bathy`` (local NED) with ``params``.
+
+    Returns
+    -------
+    CoveragePlan
+        Loops in execution order, each reached by the transit of the same index (the first
+        from the launch point at the surface), with what was dropped and why.
+
+    Raises
+    ------
+    PlanningError
+        Invalid parameters, no level inside the data, or no followable loop at all.
+    """
+    validate_params(params)
+    omega = params.offset_m
+    slicer = make_slicer(bathy, params.side_probe_m)
+    # grid rock outlines near no-data may sit one cell away from the edges
+    resolution = bathy.cell_size_m or 0.0
+    path_tol = params.simplify_fraction * omega
+    edge_tol = max(path_tol, 0.25 * resolution)
+    levels, dropped = select_levels(params, bathy.depth_range_m, slicer.has_closed_edge)
+    dropped = list(dropped)
+    warnings: list[str] = []
+
+    per_level = []
+    for depth in levels:
+        sec = slicer.section(float(depth))
+        pieces = offset_paths(sec.solid, sec.domain, omega, params.arc_segments, path_tol)
+        keep = []
+        for p in pieces:
+            if p.length_m < params.min_path_length_m:
+                dropped.append(
+                    f"level {depth:g} m: path near {_where(p.points[0])} only {p.length_m:.1f} m "
+                    f"long at Ω = {omega:g} m (< {params.min_path_length_m:g} m), too small to follow"
+                )
+            else:
+                keep.append(p)
+        service = assign_edges(sec.edges, keep, params.reach_factor * omega + resolution)
+        for e, frac in zip(sec.edges, service.covered_fraction, strict=True):
+            kind = "closed" if e.closed else "open"
+            if frac == 0.0:
+                dropped.append(
+                    f"level {depth:g} m: {kind} edge near {_where(e.points[0])} "
+                    f"({e.length_m:.1f} m) cannot be followed at Ω = {omega:g} m "
+                    "(the offset collapses or lies outside the data)"
+                )
+            elif 1.0 - frac > params.report_uncovered_fraction:
+                warnings.append(
+                    f"level {depth:g} m: {kind} edge near {_where(e.points[0])} "
+                    f"({e.length_m:.1f} m) is {100 * (1 - frac):.0f}% out of reach of every path "
+                    "(narrow passage or merged offsets)"
+                )
+        if not keep:
+            dropped.append(f"level {depth:g} m: no followable path at Ω = {omega:g} m")
+            continue
+        n_closed = sum(e.closed for e in sec.edges)
+        per_level.append((float(depth), sec, keep, service, (n_closed, len(sec.edges) - n_closed)))
+    if not per_level:
+        raise PlanningError(
+            f"no followable loop at any level with Ω = {omega:g} m",
+            where="--offset-m",
+            hint="reduce the offset or choose other levels",
+        )
+
+    launch = (
+        np.asarray(params.launch_ne_m, dtype=float)
+        if params.launch_ne_m is not None
+        else default_launch(bathy)
+    )
+    orderer = make_orderer(params.edge_order, params.two_opt_max_loops)
+    loops: list[Loop] = []
+    here = launch
+    for li, (depth, sec, pieces, service, _) in enumerate(per_level):
+        order = orderer.order(pieces, here)
+        starts, ends, _ = chain(pieces, order, here)
+        for k, i in enumerate(order):
+            piece = pieces[i]
+            path = reroll(piece.points, starts[k]) if piece.closed else piece.points
+            e_idx = int(service.primary_edge[i])
+            edge = sec.edges[e_idx] if e_idx >= 0 else None
+            loops.append(
+                Loop(
+                    depth_m=depth,
+                    closed=piece.closed,
+                    contour=_simplified(edge.points, edge_tol) if edge is not None else path,
+                    path=path,
+                    start=np.asarray(starts[k], dtype=float),
+                    start_heading_rad=start_heading(path),
+                    length_m=float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum()),
+                    level_index=li,
+                    n_edges=int(max(service.n_edges[i], 1)),
+                    contour_closed=bool(edge.closed) if edge is not None else piece.closed,
+                )
+            )
+        here = ends[-1]
+
+    model = make_clearance(bathy, params.clearance_m, params.transit_step_m)
+    rock_at = functools.lru_cache(maxsize=64)(slicer.solid)
+    transits: list[Transit] = []
+    prev = np.array([launch[0], launch[1], 0.0])
+    for loop in loops:
+        target = np.array([loop.start[0], loop.start[1], loop.depth_m])
+        t, warn = plan_transit(prev, target, model, rock_at, 0.9 * omega, params.transit_step_m)
+        transits.append(t)
+        if warn:
+            warnings.append(warn)
+        elif t.resolution != "direct":
+            log.info("transit to %s resolved %s", _where(target), t.resolution)
+        end = loop.end
+        prev = np.array([end[0], end[1], loop.depth_m])
+
+    loops_m = float(sum(lp.length_m for lp in loops))
+    transit_m = float(sum(t.length_m for t in transits))
+    return CoveragePlan(
+        params=params,
+        delta_lambda_m=delta_lambda(omega, params.aperture_rad, params.overlap),
+        levels_m=tuple(d for d, *_ in per_level),
+        loops=tuple(loops),
+        transits=tuple(transits),
+        dropped=tuple(dropped),
+        total_path_m=loops_m + transit_m,
+        estimated_duration_s=loops_m / params.speed_mps + transit_m / params.transit_speed_mps,
+        warnings=tuple(warnings),
+        edge_counts=tuple(c for *_, c in per_level),
+    )

@@ -1,0 +1,187 @@
+"""From a plan to the files users keep: ``mission.yaml``, ``plan.geojson``, ``plan.png``, and
+the machine-readable summary (issue 2 §4; paper §5.1).
+
+:func:`plan_file` is the use case behind ``auvcover plan``: check every output path, load
+the prior, plan, write the outputs atomically, and return what the CLI displays.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..control.config import ControlConfig
+from ..fileio import atomic_path, atomic_write_text, check_output_path
+from ..mission.schema import Mission, dump_mission
+from ..sim.config import SonarConfig, WorldConfig
+from .core import plan
+from .geojson import plan_to_geojson
+from .io import plan_yaml_text
+from .types import CoveragePlan, PlanParams
+
+__all__ = [
+    "PlanResult",
+    "plan_file",
+    "build_mission",
+    "mission_text",
+    "plan_summary",
+    "relative_source",
+]
+
+
+@dataclass(frozen=True, eq=False)
+class PlanResult:
+    """What ``plan_file`` produced: the plan, the mission and the written paths."""
+
+    plan: CoveragePlan
+    mission: Mission
+    mission_path: Path
+    plot_path: Path | None
+    geojson_path: Path | None
+
+
+def relative_source(source: str, mission_path: str | os.PathLike[str]) -> str:
+    """``source`` relative to the mission file's folder (``builtin:`` names kept)."""
+    if source.startswith("builtin:"):
+        return source
+    folder = Path(mission_path).resolve().parent
+    return Path(os.path.relpath(Path(source).resolve(), folder)).as_posix()
+
+
+def build_mission(
+    bathy: Any,
+    cplan: CoveragePlan,
+    *,
+    source: str,
+    name: str,
+    z_is_depth: bool = False,
+    file_frame: str = "enu",
+    sonar_max_range_m: float | None = None,
+) -> Mission:
+    """A coverage mission embedding ``cplan`` with every other section at its default.
+
+    ``source`` is written as given (make it relative to the mission file first);
+    ``control.horizontal.offset_m`` is set to Ω.
+    """
+    control = ControlConfig()
+    control = replace(
+        control, horizontal=replace(control.horizontal, offset_m=cplan.params.offset_m)
+    )
+    sonar = SonarConfig()
+    if sonar_max_range_m is not None:
+        sonar = replace(sonar, max_range_m=float(sonar_max_range_m))
+        sonar.validate("sonar")
+    return Mission(
+        name=name,
+        type="coverage",
+        seed=0,
+        origin=np.asarray(bathy.origin, dtype=float),
+        crs=bathy.crs,
+        plan=cplan,
+        world=WorldConfig(source=source, z_is_depth=z_is_depth, file_frame=file_frame),
+        sonar=sonar,
+        control=control,
+    )
+
+
+def mission_text(mission: Mission) -> str:
+    """``mission.yaml`` text: the sections by :func:`dump_mission`, then the plan written by
+    :func:`~auvcover.planning.io.plan_yaml_text` (fast on large plans)."""
+    head = dump_mission(replace(mission, plan=None))
+    return head + (plan_yaml_text(mission.plan) if mission.plan is not None else "")
+
+
+def plan_summary(cplan: CoveragePlan, mission_path: str | None = None) -> dict[str, Any]:
+    """The ``--json`` document: spacing, levels, loops, dropped items, transits, estimates."""
+    return {
+        "delta_lambda_m": round(cplan.delta_lambda_m, 4),
+        "levels_m": [round(d, 4) for d in cplan.levels_m],
+        "loops": [
+            {
+                "index": i + 1,
+                "level_index": lp.level_index,
+                "depth_m": round(lp.depth_m, 4),
+                "closed": bool(lp.closed),
+                "contour_closed": bool(lp.contour_closed),
+                "n_edges": int(lp.n_edges),
+                "length_m": round(lp.length_m, 3),
+                "start_ne_m": [round(float(v), 3) for v in lp.start],
+                "start_n_m": round(float(lp.start[0]), 3),
+                "start_e_m": round(float(lp.start[1]), 3),
+                "start_heading_deg": round(float(np.degrees(lp.start_heading_rad)) % 360.0, 2),
+            }
+            for i, lp in enumerate(cplan.loops)
+        ],
+        "edges_per_level": [
+            {"depth_m": round(d, 4), "closed": c, "open": o}
+            for d, (c, o) in zip(cplan.levels_m, cplan.edge_counts, strict=False)
+        ],
+        "dropped": list(cplan.dropped),
+        "warnings": list(cplan.warnings),
+        "transits": [
+            {"to_loop": i + 1, "resolution": t.resolution, "length_m": round(t.length_m, 3)}
+            for i, t in enumerate(cplan.transits)
+        ],
+        "total_path_m": round(cplan.total_path_m, 3),
+        "estimated_duration_s": round(cplan.estimated_duration_s, 1),
+        "mission": mission_path,
+    }
+
+
+def plan_file(
+    source: str,
+    params: PlanParams,
+    output: str | os.PathLike[str],
+    *,
+    name: str | None = None,
+    z_is_depth: bool = False,
+    file_frame: str = "enu",
+    plot: str | os.PathLike[str] | None = None,
+    geojson: str | os.PathLike[str] | None = None,
+    sonar_max_range_m: float | None = None,
+) -> PlanResult:
+    """Plan ``source`` (a bathymetry file or ``builtin:NAME``) and write the outputs.
+
+    Every output path is checked before any work, so a missing folder fails at once and
+    nothing is written. Outputs are written atomically.
+    """
+    from ..bathymetry import load
+
+    mission_path = check_output_path(output, "--output")
+    plot_path = check_output_path(plot, "--plot") if plot else None
+    geojson_path = check_output_path(geojson, "--geojson") if geojson else None
+    bathy = load(source, z_is_depth=z_is_depth, file_frame=file_frame)
+    cplan = plan(bathy, params)
+    stem = Path(source).stem if not source.startswith("builtin:") else source.split(":", 1)[1]
+    mission = build_mission(
+        bathy,
+        cplan,
+        source=relative_source(source, mission_path),
+        name=name or stem,
+        z_is_depth=z_is_depth,
+        file_frame=file_frame,
+        sonar_max_range_m=sonar_max_range_m,
+    )
+    text = mission_text(mission)
+    if geojson_path is not None:
+        doc = plan_to_geojson(cplan, bathy.origin, bathy.crs)
+        atomic_write_text(geojson_path, json.dumps(doc), "--geojson")
+    if plot_path is not None:
+        from ..report.plan_plot import plot_plan
+
+        with atomic_path(plot_path, "--plot") as tmp:
+            plot_plan(
+                bathy,
+                cplan,
+                tmp,
+                fmt=plot_path.suffix.lstrip(".") or "png",
+                title=f"{mission.name}: Ω = {params.offset_m:g} m, "
+                f"Δλ = {cplan.delta_lambda_m:.2f} m",
+            )
+    atomic_write_text(mission_path, text, "--output")
+    return PlanResult(cplan, mission, mission_path, plot_path, geojson_path)

@@ -1,0 +1,374 @@
+"""Transits between start points, checked against the prior (METHOD.md §5, paper §5.1).
+
+The paper moves in a straight line from one start point to the next. Here that line is
+sampled and checked against the prior with a clearance (vehicle half-size plus margin):
+
+- ``direct``: the straight 3D segment is clear;
+- ``over``: ascend to a depth clear of everything under the corridor, move, descend;
+- ``around``: at the shallower end's depth (or just under the surface when an end lies in a
+  closed basin), go around the rock cross-section grown by Ω along the shortest path of a
+  visibility graph, with vertical legs at the ends.
+
+The endpoints lie on followed paths, which are reactive and may run closer to the seabed than
+the clearance on gentle slopes; samples within one clearance of an endpoint are not checked.
+
+For grids the clearance test uses the grid's grey-scale erosion by a half-sphere of radius
+``clearance``: the deepest point at (n, e) whose sphere of that radius stays in water.
+No-data is rock at every depth; outside the grid nothing is known and nothing blocks.
+For meshes the distance to the nearest surface point is used.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+
+import numpy as np
+import shapely
+import trimesh
+from scipy import ndimage
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+from shapely.geometry.base import BaseGeometry
+
+from ..bathymetry.core import Bathymetry
+from .types import Transit
+
+__all__ = [
+    "ClearanceModel",
+    "GridClearance",
+    "MeshClearance",
+    "make_clearance",
+    "sample_polyline3d",
+    "plan_transit",
+]
+
+#: depth standing for rock at every depth (no-data cells) [m]
+_ROCK_DEPTH_M = -1.0e6
+#: numerical slack of the grid clearance test: the same point computed two ways [m]
+_SLACK_M = 1.0e-6
+
+
+def sample_polyline3d(wp: np.ndarray, step_m: float) -> np.ndarray:
+    """(k, 4): points every ≤ ``step_m`` along waypoints ``wp`` (n, 3), with the distance to
+    the nearest of the polyline's two ends as the 4th column [m]."""
+    seg = np.diff(wp, axis=0)
+    lens = np.linalg.norm(seg, axis=1)
+    pts, along = [wp[:1]], [np.zeros(1)]
+    s0 = 0.0
+    for a, d, L in zip(wp[:-1], seg, lens, strict=True):
+        if L == 0:
+            continue
+        n = max(int(np.ceil(L / step_m)), 1)
+        t = np.arange(1, n + 1) / n
+        pts.append(a + t[:, None] * d)
+        along.append(s0 + t * L)
+        s0 += L
+    p = np.concatenate(pts)
+    s = np.concatenate(along)
+    total = s[-1]
+    # distance to the ends in 3D, not along the path, so a vertical climb counts as moving away
+    d_end = np.minimum(np.linalg.norm(p - wp[0], axis=1), np.linalg.norm(p - wp[-1], axis=1))
+    if total == 0:
+        d_end[:] = 0.0
+    return np.column_stack([p, d_end])
+
+
+class ClearanceModel(ABC):
+    """Answers whether the vehicle is clear of the prior, and what lies above it."""
+
+    def __init__(self, clearance_m: float):
+        self.clearance_m = float(clearance_m)
+
+    @abstractmethod
+    def blocked(self, ned: np.ndarray) -> np.ndarray:
+        """(k,) bool: the points ``ned`` (k, 3) [m] are closer than the clearance to rock."""
+
+    @abstractmethod
+    def ceiling(self, ne: np.ndarray) -> np.ndarray:
+        """(k,) float: deepest clear depth at (north, east) ``ne`` (k, 2) [m]; ≤ 0 when even
+        the surface is not clear (rock breaks it)."""
+
+    def segment_clear(self, wp: np.ndarray, step_m: float) -> bool:
+        """True when the waypoints ``wp`` (n, 3) are clear away from their ends."""
+        s = sample_polyline3d(wp, step_m)
+        check = s[:, 3] > self.clearance_m
+        return not bool(np.any(self.blocked(s[check, :3]))) if np.any(check) else True
+
+
+class GridClearance(ClearanceModel):
+    """Clearance on a depth grid via grey erosion by a half-sphere of radius ``clearance_m``."""
+
+    def __init__(self, north: np.ndarray, east: np.ndarray, depth: np.ndarray, clearance_m: float):
+        super().__init__(clearance_m)
+        self.north = np.asarray(north, dtype=float)
+        self.east = np.asarray(east, dtype=float)
+        d = np.where(np.isfinite(depth), depth, _ROCK_DEPTH_M)
+        dn = float(np.mean(np.diff(self.north))) if len(self.north) > 1 else 1.0
+        de = float(np.mean(np.diff(self.east))) if len(self.east) > 1 else 1.0
+        rn, re_ = int(np.floor(clearance_m / dn)), int(np.floor(clearance_m / de))
+        on, oe = np.meshgrid(
+            np.arange(-rn, rn + 1) * dn, np.arange(-re_, re_ + 1) * de, indexing="ij"
+        )
+        r2 = on**2 + oe**2
+        foot = r2 <= clearance_m**2
+        sphere = np.sqrt(np.clip(clearance_m**2 - r2, 0.0, None))
+        # min over the footprint of (seabed depth − sphere height): the sphere centre may be
+        # at most this deep
+        self._ceiling = ndimage.grey_erosion(
+            d, footprint=foot, structure=np.where(foot, sphere, 0.0)
+        )
+
+    def ceiling(self, ne: np.ndarray) -> np.ndarray:
+        ne = np.atleast_2d(ne)
+        n, e = ne[:, 0], ne[:, 1]
+        ny, nx = self._ceiling.shape
+        inside = (
+            (n >= self.north[0])
+            & (n <= self.north[-1])
+            & (e >= self.east[0])
+            & (e <= self.east[-1])
+        )
+        out = np.full(len(ne), np.inf)
+        if not np.any(inside):
+            return out
+        fi = np.interp(n[inside], self.north, np.arange(ny))
+        fj = np.interp(e[inside], self.east, np.arange(nx))
+        i0 = np.clip(np.floor(fi).astype(int), 0, max(ny - 2, 0))
+        j0 = np.clip(np.floor(fj).astype(int), 0, max(nx - 2, 0))
+        i1, j1 = np.minimum(i0 + 1, ny - 1), np.minimum(j0 + 1, nx - 1)
+        ti, tj = fi - i0, fj - j0
+        c = self._ceiling
+        v = (
+            c[i0, j0] * (1 - ti) * (1 - tj)
+            + c[i1, j0] * ti * (1 - tj)
+            + c[i0, j1] * (1 - ti) * tj
+            + c[i1, j1] * ti * tj
+        )
+        out[inside] = v
+        return out
+
+    def blocked(self, ned: np.ndarray) -> np.ndarray:
+        ned = np.atleast_2d(ned)
+        return ned[:, 2] > self.ceiling(ned[:, :2]) + _SLACK_M
+
+
+class MeshClearance(ClearanceModel):
+    """Clearance against a triangle mesh: distance to the closest surface point."""
+
+    def __init__(self, mesh: trimesh.Trimesh, clearance_m: float, step_m: float):
+        super().__init__(clearance_m)
+        self.mesh = mesh
+        self.step_m = float(step_m)
+
+    def blocked(self, ned: np.ndarray) -> np.ndarray:
+        ned = np.atleast_2d(ned)
+        if len(ned) == 0:
+            return np.zeros(0, dtype=bool)
+        _, dist, _ = trimesh.proximity.closest_point(self.mesh, ned)
+        return dist < self.clearance_m
+
+    def ceiling(self, ne: np.ndarray) -> np.ndarray:
+        """Deepest clear depth going down from the surface, on a ``step_m`` ladder."""
+        ne = np.atleast_2d(ne)
+        zmax = float(self.mesh.bounds[1, 2]) + self.clearance_m
+        ladder = np.arange(0.0, zmax + self.step_m, self.step_m)
+        out = np.full(len(ne), -np.inf)
+        alive = np.ones(len(ne), dtype=bool)
+        for z in ladder:
+            idx = np.flatnonzero(alive)
+            if len(idx) == 0:
+                break
+            pts = np.column_stack([ne[idx], np.full(len(idx), z)])
+            bad = self.blocked(pts)
+            out[idx[~bad]] = z
+            alive[idx[bad]] = False
+        return out
+
+
+def make_clearance(bathy: Bathymetry, clearance_m: float, step_m: float) -> ClearanceModel:
+    """The clearance model for ``bathy`` (grid erosion, or mesh distance)."""
+    if bathy.is_grid:
+        return GridClearance(bathy.north, bathy.east, bathy.depth, clearance_m)
+    return MeshClearance(bathy.mesh, clearance_m, step_m)
+
+
+def _length3d(wp: np.ndarray) -> float:
+    return float(np.linalg.norm(np.diff(wp, axis=0), axis=1).sum())
+
+
+def _over(a: np.ndarray, b: np.ndarray, model: ClearanceModel, step_m: float) -> np.ndarray | None:
+    """Ascend–move–descend waypoints, or None when the corridor is not clear even at the top."""
+    n = max(int(np.ceil(np.hypot(*(b[:2] - a[:2])) / step_m)), 1)
+    t = np.linspace(0.0, 1.0, n + 1)[:, None]
+    ne = a[:2] + t * (b[:2] - a[:2])
+    # the corridor away from the ends bounds the cruise depth; near the ends the vehicle is
+    # on (or above) its loop
+    d_end = np.minimum(np.linalg.norm(ne - a[:2], axis=1), np.linalg.norm(ne - b[:2], axis=1))
+    away = d_end > model.clearance_m
+    top = float(np.min(model.ceiling(ne[away]))) if np.any(away) else np.inf
+    cruise = min(top, a[2], b[2])
+    if not np.isfinite(cruise) or cruise < 0.0:
+        return None
+    wp = np.array([a, [a[0], a[1], cruise], [b[0], b[1], cruise], b])
+    keep = np.ones(4, dtype=bool)
+    keep[1:] = np.any(np.diff(wp, axis=0) != 0, axis=1)
+    wp = wp[keep]
+    return wp if model.segment_clear(wp, step_m) else None
+
+
+def _convex_vertices(ring: BaseGeometry, hole: bool) -> np.ndarray:
+    """(k, 2) vertices of a polygon ring where the obstacle is convex: the only ones a shortest
+    path around it can touch."""
+    v = np.asarray(ring.coords)[:-1, :2]
+    if len(v) < 4:
+        return v
+    prev, nxt = np.roll(v, 1, axis=0), np.roll(v, -1, axis=0)
+    cross = (v[:, 0] - prev[:, 0]) * (nxt[:, 1] - v[:, 1]) - (v[:, 1] - prev[:, 1]) * (
+        nxt[:, 0] - v[:, 0]
+    )
+    # turning the same way as the ring is oriented means convex for the region it bounds
+    ccw = shapely.is_ccw(ring)
+    convex = (cross > 0) if ccw else (cross < 0)
+    return v[~convex] if hole else v[convex]
+
+
+def _candidate_vertices(
+    part: BaseGeometry, hull: BaseGeometry, a: np.ndarray, b: np.ndarray
+) -> np.ndarray:
+    """Graph nodes for one obstacle part: its convex hull's vertices when both ends lie
+    outside the hull (a shortest path then only touches the hull), else its convex
+    vertices (an end in a bay or a basin needs the real outline)."""
+    if not (hull.covers(shapely.points(a)) or hull.covers(shapely.points(b))):
+        return np.asarray(hull.exterior.coords)[:-1, :2]
+    verts = [_convex_vertices(part.exterior, hole=False)]
+    verts.extend(_convex_vertices(r, hole=True) for r in part.interiors)
+    return np.concatenate(verts)
+
+
+def _visibility_route(
+    a: np.ndarray, b: np.ndarray, obstacles: BaseGeometry, snap_m: float, near_m: float
+) -> np.ndarray | None:
+    """Shortest 2D route from ``a`` to ``b`` (2,) avoiding the interior of ``obstacles``.
+
+    The graph starts with the obstacle parts crossing the straight line or within ``near_m``
+    of an end, and grows until the route clears every part.
+    """
+    inner = obstacles.buffer(-snap_m)
+    if inner.is_empty:
+        return np.array([a, b])
+    if shapely.intersects(inner, shapely.points(a)) or shapely.intersects(inner, shapely.points(b)):
+        return None
+    seg = shapely.LineString([a, b])
+    # obstacle parts in the way (or next to an end), grown until a route clears all of them
+    parts = list(getattr(obstacles, "geoms", [obstacles]))
+    parts_inner = [p.buffer(-snap_m) for p in parts]
+    ends = shapely.MultiPoint([a, b])
+    hulls = [p.convex_hull for p in parts]
+    used = {i for i, p in enumerate(parts) if p.intersects(seg) or p.distance(ends) < near_m}
+    shapely.prepare(inner)
+    while True:
+        verts = [np.asarray(a)[None], np.asarray(b)[None]]
+        for i in sorted(used):
+            verts.append(_candidate_vertices(parts[i], hulls[i], a, b))
+        v = np.concatenate(verts)
+        n = len(v)
+        ii, jj = np.triu_indices(n, 1)
+        lines = shapely.linestrings(np.stack([v[ii], v[jj]], axis=1))
+        ok = ~shapely.intersects(inner, lines)
+        w = np.linalg.norm(v[ii] - v[jj], axis=1)
+        g = csr_matrix((w[ok], (ii[ok], jj[ok])), shape=(n, n))
+        dist, pred = dijkstra(g, directed=False, indices=0, return_predecessors=True)
+        if np.isfinite(dist[1]):
+            route, k = [1], 1
+            while k != 0:
+                k = pred[k]
+                route.append(k)
+            pts = v[route[::-1]]
+            line = shapely.LineString(pts)
+            hit = {i for i, p in enumerate(parts_inner) if i not in used and p.intersects(line)}
+        else:
+            # blocked by parts not in the graph yet: add those near the ones in it
+            zone = shapely.unary_union([parts[i] for i in used] + [seg]).envelope
+            hit = {i for i, p in enumerate(parts) if i not in used and p.intersects(zone)}
+            if not hit:
+                hit = set(range(len(parts))) - used
+            pts = None
+        if not hit:
+            return pts
+        used |= hit
+
+
+def _around(
+    a: np.ndarray,
+    b: np.ndarray,
+    rock_at: Callable[[float], BaseGeometry],
+    margin_m: float,
+    top_m: float,
+) -> np.ndarray | None:
+    """Waypoints going around the rock cross-section at a cruise depth, grown by
+    ``margin_m`` (Ω: as far from the rock as the loops themselves), with vertical legs at the
+    ends, at 3/4 to 1 of that from it. The cruise depth is the shallower end's, or ``top_m`` when that fails (an end in a
+    closed basin). On a seabed the rock above a depth lies inside its cross-section at that
+    depth, and both ends lie Ω outside theirs, so the route is as clear as a loop."""
+    for depth in dict.fromkeys([min(a[2], b[2]), min(top_m, a[2], b[2])]):
+        rock = rock_at(float(depth))
+        if rock.is_empty:
+            continue
+        # simplified by an eighth of the margin, then grown: the obstacle boundary lies within
+        # [3/4, 1]·margin of the rock, with few vertices
+        obstacles = rock.simplify(0.125 * margin_m).buffer(0.875 * margin_m, quad_segs=2)
+        route = _visibility_route(
+            a[:2], b[:2], obstacles, snap_m=1e-3 * max(margin_m, 1e-3), near_m=2.0 * margin_m
+        )
+        if route is None:
+            continue
+        wp = np.column_stack([route, np.full(len(route), depth)])
+        if a[2] > depth:
+            wp = np.vstack([a, wp])
+        if b[2] > depth:
+            wp = np.vstack([wp, b])
+        return wp
+    return None
+
+
+def plan_transit(
+    a: np.ndarray,
+    b: np.ndarray,
+    model: ClearanceModel,
+    rock_at: Callable[[float], BaseGeometry],
+    around_margin_m: float,
+    step_m: float,
+) -> tuple[Transit, str | None]:
+    """The transit from ``a`` to ``b`` (3,) [m] north, east, depth, and a warning or None.
+
+    Parameters
+    ----------
+    model : clearance model of the prior.
+    rock_at : ``f(depth) -> shapely geometry``, the rock cross-section at a depth.
+    around_margin_m : how far from the rock cross-section an ``around`` route keeps [m].
+    step_m : sampling step of the checks [m].
+    """
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    direct = np.array([a, b])
+    if model.segment_clear(direct, step_m):
+        return Transit(direct, "direct", _length3d(direct)), None
+    # over is cheap and short (the vehicle is already near the level); around only when the
+    # rock breaks the surface or comes within the clearance of it
+    options = []
+    over = _over(a, b, model, step_m)
+    if over is not None:
+        options.append((over, "over"))
+    else:
+        around = _around(a, b, rock_at, around_margin_m, model.clearance_m)
+        if around is not None:
+            options.append((around, "around"))
+    if not options:
+        warn = (
+            f"transit to ({b[0]:.1f}, {b[1]:.1f}, {b[2]:.1f}) m is not clear of the prior "
+            "and no route over or around was found; kept straight"
+        )
+        return Transit(direct, "direct", _length3d(direct)), warn
+    wp, how = min(options, key=lambda o: _length3d(o[0]))
+    return Transit(wp, how, _length3d(wp)), None

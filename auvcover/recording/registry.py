@@ -1,0 +1,183 @@
+"""The one registry of the log's channels: topic names, encodings and schemas.
+
+Foxglove well-known protobuf schemas where one fits (so a log opens in Foxglove's 3D panel),
+JSON with a JSON Schema for auvcover's own signals. Frames: ``map`` is an ENU display frame
+(Foxglove's 3D view is z-up), ``world`` is the simulator's local NED frame, ``base_link`` the
+true vehicle body (FRD). A static ``map``→``world`` transform rotates NED into ENU.
+
+All angles in the log are radians and all lengths metres (SI, the unit in the key).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from typing import Any
+
+import foxglove.messages as fm
+
+__all__ = [
+    "ChannelSpec",
+    "CHANNELS",
+    "TRUTH_POSE",
+    "NAV_POSE",
+    "TF",
+    "SONAR",
+    "MAP",
+    "WORLD_MESH",
+    "PLAN",
+    "ERRORS",
+    "STATE",
+    "EVENTS",
+    "META",
+    "estimation_topic",
+    "PROFILE",
+    "META_SCHEMA_NAME",
+]
+
+PROFILE = "auvcover"
+META_SCHEMA_NAME = "auvcover.Meta"
+
+TRUTH_POSE = "/truth/pose"
+NAV_POSE = "/nav/pose"
+TF = "/tf"
+SONAR = "/sonar/beams"
+MAP = "/map/occupied"
+WORLD_MESH = "/world/mesh"
+PLAN = "/plan"
+ERRORS = "/errors"
+STATE = "/state"
+EVENTS = "/events"
+META = "/meta"
+_ESTIMATION_PREFIX = "/estimation/"
+
+
+def estimation_topic(region: str) -> str:
+    """Topic of a region's profile estimates, e.g. ``/estimation/front``."""
+    return _ESTIMATION_PREFIX + region
+
+
+_NUM = {"type": ["number", "null"]}
+
+_JSON_SCHEMAS: dict[str, dict[str, Any]] = {
+    "auvcover.Estimate": {
+        "title": "auvcover.Estimate",
+        "description": "Profile estimate of one region of interest (METHOD.md §3.2), body frame",
+        "type": "object",
+        "properties": {
+            "a": {**_NUM, "description": "slope of the fitted line [-]"},
+            "b": {**_NUM, "description": "intercept of the fitted line [m]"},
+            "d": {**_NUM, "description": "d̂, mean distance along the region's normal [m]"},
+            "n": {"type": "integer", "description": "occupied cells in the region"},
+            "detected": {"type": "boolean"},
+            "t_newest": {**_NUM, "description": "time of the newest cell in the region [s]"},
+        },
+        "required": ["a", "b", "d", "n", "detected", "t_newest"],
+    },
+    "auvcover.Errors": {
+        "title": "auvcover.Errors",
+        "description": "Following errors (null when not following)",
+        "type": "object",
+        "properties": {
+            "offset_m": {**_NUM, "description": "δ in force [m]"},
+            "d_m": {**_NUM, "description": "d̂ of the active region [m]"},
+            "e_hf_m": {**_NUM, "description": "δ − d̂ [m]"},
+            "slope_rad": {**_NUM, "description": "atan(a) of the active region [rad]"},
+            "true_d_m": {**_NUM, "description": "true distance in the following plane [m]"},
+            "true_e_m": {**_NUM, "description": "δ − true distance [m]"},
+            "clearance_m": {**_NUM, "description": "true hull clearance [m]"},
+        },
+        "required": [
+            "offset_m",
+            "d_m",
+            "e_hf_m",
+            "slope_rad",
+            "true_d_m",
+            "true_e_m",
+            "clearance_m",
+        ],
+    },
+    "auvcover.State": {
+        "title": "auvcover.State",
+        "type": "object",
+        "properties": {
+            "behaviour": {"type": "string"},
+            "state": {"type": "string", "description": "executor state"},
+            "loop": {"type": "integer", "description": "index in plan.loops, -1 outside loops"},
+            "lap": {"type": "integer"},
+        },
+        "required": ["behaviour", "state", "loop", "lap"],
+    },
+    "auvcover.Event": {
+        "title": "auvcover.Event",
+        "type": "object",
+        "properties": {"kind": {"type": "string"}, "detail": {"type": "object"}},
+        "required": ["kind", "detail"],
+    },
+    META_SCHEMA_NAME: {
+        "title": META_SCHEMA_NAME,
+        "description": "Mission, seed, world source, plan and version of the run",
+        "type": "object",
+        "properties": {
+            "format": {"const": "auvcover/log/1"},
+            "name": {"type": "string"},
+            "type": {"type": "string"},
+            "seed": {"type": "integer"},
+            "world_source": {"type": "string"},
+            "dt_s": {"type": "number"},
+            "log_rate_hz": {"type": "number"},
+            "offset_m": {"type": "number"},
+            "version": {"type": "string"},
+            "mission": {"type": "object"},
+            "plan": {"type": ["object", "null"]},
+        },
+        "required": ["format", "name", "type", "seed", "dt_s", "version"],
+    },
+}
+
+
+@dataclass(frozen=True)
+class ChannelSpec:
+    """topic, message encoding (``json``/``protobuf``), schema name, encoding and bytes."""
+
+    topic: str
+    message_encoding: str
+    schema_name: str
+    schema_encoding: str
+    schema_data: bytes
+
+
+def _proto(topic: str, cls: Any) -> ChannelSpec:
+    sch = cls.get_schema()
+    return ChannelSpec(topic, "protobuf", sch.name, sch.encoding, bytes(sch.data))
+
+
+def _json(topic: str, name: str) -> ChannelSpec:
+    data = json.dumps(_JSON_SCHEMAS[name], sort_keys=True).encode()
+    return ChannelSpec(topic, "json", name, "jsonschema", data)
+
+
+def json_schema(name: str) -> dict[str, Any]:
+    """The JSON Schema of a custom message type (for tests and docs)."""
+    return _JSON_SCHEMAS[name]
+
+
+#: fixed channels (the estimation channels are added per region by the writer)
+CHANNELS: dict[str, ChannelSpec] = {
+    TRUTH_POSE: _proto(TRUTH_POSE, fm.PoseInFrame),
+    NAV_POSE: _proto(NAV_POSE, fm.PoseInFrame),
+    TF: _proto(TF, fm.FrameTransform),
+    SONAR: _proto(SONAR, fm.LaserScan),
+    MAP: _proto(MAP, fm.PointCloud),
+    WORLD_MESH: _proto(WORLD_MESH, fm.SceneUpdate),
+    PLAN: _proto(PLAN, fm.SceneUpdate),
+    ERRORS: _json(ERRORS, "auvcover.Errors"),
+    STATE: _json(STATE, "auvcover.State"),
+    EVENTS: _json(EVENTS, "auvcover.Event"),
+    META: _json(META, META_SCHEMA_NAME),
+}
+
+
+def estimation_spec(region: str) -> ChannelSpec:
+    """Channel spec of ``/estimation/<region>``."""
+    return _json(estimation_topic(region), "auvcover.Estimate")

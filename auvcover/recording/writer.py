@@ -1,0 +1,329 @@
+"""MCAP log writer (zstd chunks) for a simulated mission.
+
+Timestamps are simulated seconds in nanoseconds (log and publish time), never the wall
+clock, so the same mission and seed give a byte-identical file.
+
+Interruption and crashes: the log is written to ``<path>.part`` and renamed to ``path`` when
+the recorder is closed. :meth:`Recorder.close` runs from the runner's ``finally`` block, so a
+Ctrl-C (``KeyboardInterrupt``) still writes the summary and footer and renames the file: the
+result is a complete, valid MCAP of the part of the mission that ran (an ``abort`` event with
+reason ``interrupted`` is the last event). After a hard crash (SIGKILL, power loss) the
+``.part`` file holds every chunk flushed before it (each chunk is written out as soon as it is
+complete); read them with :func:`auvcover.recording.read_log`
+``(path, recover=True)`` or ``mcap recover``.
+
+Writing goes through the Foxglove SDK's MCAP writer (Rust, ~8 µs per message with the
+protobuf encoding, several times faster than the pure-Python ``mcap`` writer), with a
+private :class:`foxglove.Context` per recorder and single-threaded zstd, so output is
+deterministic.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+import foxglove
+import foxglove.messages as fm
+import numpy as np
+from foxglove.mcap import MCAPCompression, MCAPWriteOptions
+
+from .. import __version__
+from ..errors import OutputError
+from ..fileio import check_output_path
+from . import registry as reg
+
+__all__ = ["Recorder", "RecorderOptions", "part_path"]
+
+_NS = 1_000_000_000
+_IDENTITY = fm.Quaternion(x=0.0, y=0.0, z=0.0, w=1.0)
+_ZERO = fm.Vector3(x=0.0, y=0.0, z=0.0)
+#: NED → ENU display rotation: 180° about (1, 1, 0)/√2 (x_enu = east, y_enu = north, z_enu = up)
+_NED_TO_ENU = fm.Quaternion(x=math.sqrt(0.5), y=math.sqrt(0.5), z=0.0, w=0.0)
+#: the vertical scan plane: the LaserScan's local y axis rotated onto body z (down)
+_VERTICAL_SCAN = fm.Quaternion(x=math.sqrt(0.5), y=0.0, z=0.0, w=math.sqrt(0.5))
+
+
+def part_path(path: str | os.PathLike[str]) -> Path:
+    """The temporary file a log is written to before its final rename."""
+    p = Path(path)
+    return p.with_name(p.name + ".part")
+
+
+def _ts(t: float) -> fm.Timestamp:
+    ns = int(round(t * _NS))
+    return fm.Timestamp(sec=ns // _NS, nsec=ns % _NS)
+
+
+def _yaw_q(psi: float) -> fm.Quaternion:
+    return fm.Quaternion(x=0.0, y=0.0, z=math.sin(0.5 * psi), w=math.cos(0.5 * psi))
+
+
+def _num(x: float, nd: int = 4) -> float | None:
+    """JSON-safe rounded number; NaN/inf → null (JSON has no NaN)."""
+    x = float(x)
+    if x != x or x in (math.inf, -math.inf):
+        return None
+    return round(x, nd)
+
+
+def _dumps(doc: Any) -> bytes:
+    return json.dumps(doc, separators=(",", ":"), allow_nan=False).encode()
+
+
+class RecorderOptions:
+    """Chunking of the MCAP file.
+
+    chunk_size : uncompressed bytes per chunk (smaller = less lost on a crash, larger = better
+        compression).
+    """
+
+    def __init__(self, chunk_size: int = 1 << 20):
+        self.chunk_size = int(chunk_size)
+
+
+class Recorder:
+    """Writes one mission log. Use as a context manager or call :meth:`close`.
+
+    Parameters
+    ----------
+    path : final ``.mcap`` path; its folder must exist (checked before any work).
+    options : chunking.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], options: RecorderOptions | None = None):
+        self.path = check_output_path(path, "-o")
+        self.part = part_path(self.path)
+        opts = options or RecorderOptions()
+        # a private context: several recorders (tests, benchmarks) can live in one process
+        self._ctx = foxglove.Context()
+        try:
+            self._writer = foxglove.open_mcap(
+                self.part,
+                allow_overwrite=True,
+                context=self._ctx,
+                writer_options=MCAPWriteOptions(
+                    compression=MCAPCompression.Zstd,
+                    chunk_size=opts.chunk_size,
+                    profile=reg.PROFILE,
+                    compression_threads=0,  # deterministic, and the cores belong to the sim
+                ),
+            )
+        except (OSError, RuntimeError) as exc:
+            raise OutputError(f"cannot write: {exc}", where=str(self.part)) from None
+        self._channels: dict[str, foxglove.Channel] = {}
+        self.closed = False
+        self.messages = 0
+
+    # -- plumbing -------------------------------------------------------------------------
+    def _channel(self, spec: reg.ChannelSpec) -> foxglove.Channel:
+        ch = self._channels.get(spec.topic)
+        if ch is None:
+            schema = foxglove.Schema(
+                name=spec.schema_name, encoding=spec.schema_encoding, data=spec.schema_data
+            )
+            ch = foxglove.Channel(
+                spec.topic,
+                schema=schema,
+                message_encoding=spec.message_encoding,
+                context=self._ctx,
+                metadata={"auvcover_version": __version__},
+            )
+            self._channels[spec.topic] = ch
+        return ch
+
+    def _write(self, spec: reg.ChannelSpec, t: float, data: bytes) -> None:
+        self._channel(spec).log(data, log_time=int(round(t * _NS)))
+        self.messages += 1
+
+    # -- once per run ---------------------------------------------------------------------
+    def meta(self, doc: dict[str, Any]) -> None:
+        """The ``/meta`` message at t = 0 (mission, seed, world source, plan, version)."""
+        body = {"format": "auvcover/log/1", "version": __version__, **doc}
+        self._write(reg.CHANNELS[reg.META], 0.0, _dumps(body))
+        tf = fm.FrameTransform(
+            timestamp=_ts(0.0),
+            parent_frame_id="map",
+            child_frame_id="world",
+            translation=_ZERO,
+            rotation=_NED_TO_ENU,
+        )
+        self._write(reg.CHANNELS[reg.TF], 0.0, tf.encode())
+
+    def world_mesh(self, mesh: Any, glb: bytes | None = None) -> None:
+        """The true world as a SceneUpdate with the mesh embedded as glTF binary (frame world)."""
+        if glb is None:
+            glb = mesh.export(file_type="glb")
+        model = fm.ModelPrimitive(
+            pose=fm.Pose(position=_ZERO, orientation=_IDENTITY),
+            scale=fm.Vector3(x=1.0, y=1.0, z=1.0),
+            color=fm.Color(r=0.6, g=0.55, b=0.45, a=1.0),
+            override_color=True,
+            media_type="model/gltf-binary",
+            data=bytes(glb),
+        )
+        ent = fm.SceneEntity(timestamp=_ts(0.0), frame_id="world", id="world", models=[model])
+        self._write(reg.CHANNELS[reg.WORLD_MESH], 0.0, fm.SceneUpdate(entities=[ent]).encode())
+
+    def plan(self, polylines: list[tuple[str, np.ndarray]]) -> None:
+        """The plan as a SceneUpdate of line strips; ``polylines`` are (id, (k, 3) NED) pairs."""
+        ents = []
+        for ident, pts in polylines:
+            line = fm.LinePrimitive(
+                type=fm.LinePrimitiveLineType.LineStrip,
+                pose=fm.Pose(position=_ZERO, orientation=_IDENTITY),
+                thickness=0.15,
+                scale_invariant=False,
+                points=[fm.Point3(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in pts],
+                color=fm.Color(r=0.1, g=0.6, b=1.0, a=1.0)
+                if ident.startswith("loop")
+                else fm.Color(r=1.0, g=0.7, b=0.1, a=1.0),
+            )
+            ents.append(
+                fm.SceneEntity(timestamp=_ts(0.0), frame_id="world", id=ident, lines=[line])
+            )
+        self._write(reg.CHANNELS[reg.PLAN], 0.0, fm.SceneUpdate(entities=ents).encode())
+
+    # -- streams --------------------------------------------------------------------------
+    def telemetry(
+        self,
+        t: float,
+        true_eta: np.ndarray,
+        est_eta: np.ndarray,
+        errors: dict[str, float],
+        state: dict[str, Any],
+    ) -> None:
+        """Poses (truth, navigation), the world→base_link transform, errors and state at ``t``.
+
+        true_eta, est_eta : (4,) north, east, depth [m], heading [rad].
+        errors : keys of the ``auvcover.Errors`` schema (NaN → null).
+        state : ``behaviour``, ``state``, ``loop``, ``lap``.
+        """
+        ts = _ts(t)
+        for spec, eta in (
+            (reg.CHANNELS[reg.TRUTH_POSE], true_eta),
+            (reg.CHANNELS[reg.NAV_POSE], est_eta),
+        ):
+            pose = fm.Pose(
+                position=fm.Vector3(x=float(eta[0]), y=float(eta[1]), z=float(eta[2])),
+                orientation=_yaw_q(float(eta[3])),
+            )
+            self._write(spec, t, fm.PoseInFrame(timestamp=ts, frame_id="world", pose=pose).encode())
+        tf = fm.FrameTransform(
+            timestamp=ts,
+            parent_frame_id="world",
+            child_frame_id="base_link",
+            translation=fm.Vector3(
+                x=float(true_eta[0]), y=float(true_eta[1]), z=float(true_eta[2])
+            ),
+            rotation=_yaw_q(float(true_eta[3])),
+        )
+        self._write(reg.CHANNELS[reg.TF], t, tf.encode())
+        self._write(reg.CHANNELS[reg.ERRORS], t, _dumps({k: _num(v) for k, v in errors.items()}))
+        self._write(reg.CHANNELS[reg.STATE], t, _dumps(state))
+
+    def beams(
+        self,
+        t: np.ndarray,
+        bearing_rad: np.ndarray,
+        range_m: np.ndarray,
+        plane: str,
+        mount_xz: tuple[float, float],
+        max_range_m: float,
+    ) -> None:
+        """Sonar beams as LaserScan messages in ``base_link``, split where the sweep reverses.
+
+        t, bearing_rad, range_m : (k,) beam times [s], bearings [rad] (+starboard or +down),
+        ranges [m] (NaN = no return, logged as +inf beyond ``max_range_m``).
+        """
+        k = len(t)
+        if k == 0:
+            return
+        orient = _IDENTITY if plane == "horizontal" else _VERTICAL_SCAN
+        pose = fm.Pose(position=fm.Vector3(x=mount_xz[0], y=0.0, z=mount_xz[1]), orientation=orient)
+        start = 0
+        spec = reg.CHANNELS[reg.SONAR]
+        for i in range(1, k + 1):
+            split = i == k
+            if not split and i >= 2:
+                split = (bearing_rad[i] - bearing_rad[i - 1]) * (
+                    bearing_rad[i - 1] - bearing_rad[i - 2]
+                ) < 0
+            if not split:
+                continue
+            seg = range_m[start:i]
+            ranges = [float("inf") if r != r else round(float(r), 3) for r in seg]
+            msg = fm.LaserScan(
+                timestamp=_ts(float(t[start])),
+                frame_id="base_link",
+                pose=pose,
+                start_angle=float(bearing_rad[start]),
+                end_angle=float(bearing_rad[i - 1]),
+                ranges=ranges,
+                intensities=[],
+            )
+            self._write(spec, float(t[start]), msg.encode())
+            start = i
+
+    def estimates(self, t: float, estimates: dict[str, Any]) -> None:
+        """One ``/estimation/<region>`` message per region (``a, b, d, n, detected, t_newest``)."""
+        for name, e in estimates.items():
+            doc = {
+                "a": _num(e.a, 5),
+                "b": _num(e.b),
+                "d": _num(e.d),
+                "n": int(e.n),
+                "detected": bool(e.detected),
+                "t_newest": _num(e.t_newest, 3),
+            }
+            self._write(reg.estimation_spec(name), t, _dumps(doc))
+
+    def map_cloud(self, t: float, points: np.ndarray) -> None:
+        """Occupied map cells (n, 3) NED [m] as a PointCloud in ``world`` (float32 x, y, z)."""
+        pts = np.ascontiguousarray(np.asarray(points, dtype=np.float32).reshape(-1, 3))
+        fields = [
+            fm.PackedElementField(
+                name=n, offset=4 * i, type=fm.PackedElementFieldNumericType.Float32
+            )
+            for i, n in enumerate("xyz")
+        ]
+        msg = fm.PointCloud(
+            timestamp=_ts(t),
+            frame_id="world",
+            pose=fm.Pose(position=_ZERO, orientation=_IDENTITY),
+            point_stride=12,
+            fields=fields,
+            data=pts.tobytes(),
+        )
+        self._write(reg.CHANNELS[reg.MAP], t, msg.encode())
+
+    def event(self, t: float, kind: str, detail: dict[str, Any] | None = None) -> None:
+        """An ``/events`` message."""
+        self._write(reg.CHANNELS[reg.EVENTS], t, _dumps({"kind": kind, "detail": detail or {}}))
+
+    # -- end ------------------------------------------------------------------------------
+    def close(self, *, keep_part: bool = False) -> Path:
+        """Finish the MCAP (summary, footer) and rename ``.part`` to the final path.
+
+        With ``keep_part`` (an unexpected error), the finished file stays at ``<path>.part``.
+        Returns the path of the file. Idempotent.
+        """
+        if self.closed:
+            return self.part if keep_part else self.path
+        self.closed = True
+        self._writer.close()
+        for ch in self._channels.values():
+            ch.close()
+        if keep_part:
+            return self.part
+        os.replace(self.part, self.path)
+        return self.path
+
+    def __enter__(self) -> Recorder:
+        return self
+
+    def __exit__(self, exc_type: Any, exc: Any, tb: Any) -> None:
+        self.close(keep_part=exc_type is not None and not issubclass(exc_type, KeyboardInterrupt))

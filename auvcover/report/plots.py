@@ -1,0 +1,411 @@
+"""Report figures (matplotlib, object API on the Agg canvas; no pyplot global state).
+
+Distance and slope against time with the δ band and behaviours shaded (paper Figs. 18, 21,
+22); top view of the trajectory over the true bathymetry with the planned loops (Fig. 17);
+a 3D view; error histograms; the coverage map of the target surface, profile following
+against the overhead survey (Fig. 1).
+
+Plots use map axes east → right, north → up, and depth increasing downwards.
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np  # noqa: E402
+from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+from ..recording.types import MissionLog  # noqa: E402
+from .config import FigureConfig  # noqa: E402
+
+if TYPE_CHECKING:
+    import trimesh
+
+    from .core import Report
+
+__all__ = [
+    "FIGURES",
+    "plot_distance_slope",
+    "plot_top_view",
+    "plot_3d",
+    "plot_error_histograms",
+    "plot_coverage_map",
+    "coverage_grid",
+    "depth_raster",
+    "build_figures",
+    "save_figure",
+    "figure_bytes",
+]
+
+#: figure name → caption, in report order
+FIGURES: dict[str, str] = {
+    "distance_slope": "Distance to the profile and slope against time; δ band and behaviours shaded (paper Figs. 18, 21, 22).",
+    "top_view": "Top view: true and estimated trajectories over the true bathymetry, planned loops (paper Fig. 17).",
+    "view_3d": "3D view of the target surface (imaged faces coloured) and the true trajectory.",
+    "error_histograms": "Histograms of the estimated and true distance errors and of the slope.",
+    "coverage_map": "Coverage of the target surface unrolled around the structure: profile following against the overhead survey (paper Fig. 1).",
+}
+
+_BEHAVIOUR_COLOURS = (
+    "#4c72b0",
+    "#dd8452",
+    "#55a868",
+    "#c44e52",
+    "#8172b3",
+    "#937860",
+    "#da8bc3",
+    "#8c8c8c",
+    "#ccb974",
+    "#64b5cd",
+)
+
+
+def _new(figsize: tuple[float, float]) -> Figure:
+    fig = Figure(figsize=figsize, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _shade_behaviours(ax, t: np.ndarray, behaviour: np.ndarray, legend: bool) -> None:
+    """One shaded span per contiguous behaviour run, one collection per behaviour."""
+    from .metrics import runs
+
+    if t.size == 0:
+        return
+    step = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    ends = np.append(t[1:], t[-1] + step)
+    spans: dict[str, list[tuple[float, float]]] = {}
+    for name, s, e in runs(behaviour):
+        spans.setdefault(str(name), []).append((float(t[s]), float(ends[e - 1] - t[s])))
+    for i, (name, bars) in enumerate(spans.items()):
+        ax.broken_barh(
+            bars,
+            (0, 1),
+            transform=ax.get_xaxis_transform(),
+            facecolor=_BEHAVIOUR_COLOURS[i % len(_BEHAVIOUR_COLOURS)],
+            alpha=0.12,
+            linewidth=0,
+            label=name if legend else None,
+        )
+
+
+def plot_distance_slope(log: MissionLog, cfg: FigureConfig) -> Figure:
+    """Distance (true, estimated, δ ± band) and slope [deg] against time."""
+    t = np.asarray(log.t, dtype=float)
+    beh = np.asarray(log.behaviour).astype(str)
+    fig = _new((11, 6))
+    ax1, ax2 = fig.subplots(2, 1, sharex=True)
+    off = np.asarray(log.offset_m, dtype=float)
+    _shade_behaviours(ax1, t, beh, legend=True)
+    _shade_behaviours(ax2, t, beh, legend=False)
+    ax1.fill_between(
+        t,
+        off - cfg.distance_band_m,
+        off + cfg.distance_band_m,
+        color="0.6",
+        alpha=0.35,
+        linewidth=0,
+        label=f"δ ± {cfg.distance_band_m:g} m",
+    )
+    ax1.plot(t, off, color="k", lw=1.0, label="δ")
+    ax1.plot(t, log.true_distance_m, color="#c44e52", lw=0.8, label="true distance")
+    ax1.plot(
+        t, log.distance_estimate_m, color="#4c72b0", lw=0.8, alpha=0.8, label=r"estimated $\hat{d}$"
+    )
+    ax1.set_ylabel("distance [m]")
+    finite = np.concatenate(
+        [np.asarray(a, dtype=float)[np.isfinite(a)] for a in (log.true_distance_m, off)]
+    )
+    if finite.size:
+        ax1.set_ylim(
+            max(0.0, finite.min() - 1.0), np.percentile(finite, 99.5) + cfg.distance_band_m + 1.0
+        )
+    ax1.legend(loc="upper right", fontsize=7, ncol=4)
+    ax1.grid(alpha=0.3)
+    ax2.plot(t, np.degrees(np.asarray(log.slope_rad, dtype=float)), color="#55a868", lw=0.8)
+    ax2.axhline(0.0, color="k", lw=0.8)
+    ax2.set_ylabel("slope atan(a) [deg]")
+    ax2.set_xlabel("time [s]")
+    ax2.grid(alpha=0.3)
+    name = log.meta.get("name", "mission")
+    fig.suptitle(f"{name}: profile following")
+    return fig
+
+
+def depth_raster(
+    mesh: trimesh.Trimesh, box_ne: np.ndarray, cells: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Depth of the first surface seen from above on a grid over ``box_ne`` (one embree cast).
+
+    Returns north (ny,), east (nx,) [m] and depth (ny, nx) [m], NaN where no surface.
+    """
+    b = np.asarray(box_ne, dtype=float)
+    north = np.linspace(b[0, 0], b[1, 0], cells)
+    east = np.linspace(b[0, 1], b[1, 1], cells)
+    nn, ee = np.meshgrid(north, east, indexing="ij")
+    top = float(mesh.bounds[0, 2]) - 1.0
+    origins = np.column_stack([nn.ravel(), ee.ravel(), np.full(nn.size, top)])
+    dirs = np.tile([0.0, 0.0, 1.0], (len(origins), 1))
+    tri, ray, loc = mesh.ray.intersects_id(
+        origins, dirs, multiple_hits=False, return_locations=True
+    )
+    depth = np.full(nn.size, np.nan)
+    depth[ray] = loc[:, 2]
+    return north, east, depth.reshape(nn.shape)
+
+
+def _view_box(log: MissionLog, mesh) -> np.ndarray:
+    pts = [np.asarray(log.true_pose, dtype=float)[:, :2]]
+    if log.plan is not None:
+        pts += [lp.path for lp in log.plan.loops]
+    p = np.vstack(pts)
+    p = p[np.isfinite(p).all(axis=1)]
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    pad = 0.15 * max(float(np.max(hi - lo)), 1.0)
+    lo, hi = lo - pad, hi + pad
+    if mesh is not None:
+        lo = np.maximum(lo, mesh.bounds[0, :2])
+        hi = np.minimum(hi, mesh.bounds[1, :2])
+    return np.array([lo, hi])
+
+
+def plot_top_view(log: MissionLog, mesh, cfg: FigureConfig) -> Figure:
+    """Trajectory (true and navigation) over the true depth, with planned loops and starts."""
+    fig = _new((8, 7))
+    ax = fig.subplots()
+    if mesh is not None:
+        box = _view_box(log, mesh)
+        north, east, depth = depth_raster(mesh, box, cfg.raster_cells)
+        if np.isfinite(depth).any():
+            im = ax.pcolormesh(
+                east, north, depth, cmap="viridis_r", shading="auto", rasterized=True
+            )
+            fig.colorbar(im, ax=ax, label="true depth [m]", shrink=0.8)
+            ax.contour(
+                east,
+                north,
+                np.nan_to_num(depth, nan=np.nanmax(depth)),
+                levels=12,
+                colors="k",
+                linewidths=0.3,
+                alpha=0.5,
+            )
+    if log.plan is not None:
+        for i, lp in enumerate(log.plan.loops):
+            ax.plot(
+                lp.path[:, 1],
+                lp.path[:, 0],
+                "--",
+                color="#ff7f0e",
+                lw=1.2,
+                label="planned loops" if i == 0 else None,
+            )
+            ax.plot(lp.contour[:, 1], lp.contour[:, 0], ":", color="0.85", lw=0.8)
+            ax.plot(lp.start[1], lp.start[0], "o", color="w", mec="k", ms=5)
+    tp = np.asarray(log.true_pose, dtype=float)
+    ep = np.asarray(log.est_pose, dtype=float)
+    ax.plot(ep[:, 1], ep[:, 0], color="#4c72b0", lw=0.8, alpha=0.8, label="navigation")
+    ax.plot(tp[:, 1], tp[:, 0], color="#c44e52", lw=1.0, label="true")
+    ax.set_aspect("equal")
+    ax.set_xlabel("east [m]")
+    ax.set_ylabel("north [m]")
+    ax.legend(loc="upper right", fontsize=8, facecolor="0.8")
+    ax.set_title("top view")
+    return fig
+
+
+def _subsample(n: int, k: int) -> np.ndarray:
+    """Deterministic evenly spread subset of ``k`` out of ``n`` indices."""
+    if n <= k:
+        return np.arange(n)
+    return np.unique(np.linspace(0, n - 1, k).astype(np.int64))
+
+
+def plot_3d(log: MissionLog, mesh, coverage, cfg: FigureConfig) -> Figure:
+    """Target faces (centroids; imaged: coloured by best incidence, not imaged: grey), the
+    planned loops and the true track (``mesh`` is unused: the target faces carry the shape)."""
+    fig = _new((9, 7))
+    ax = fig.add_subplot(projection="3d")
+    tp = np.asarray(log.true_pose, dtype=float)
+    allp = [np.column_stack([tp[:, 1], tp[:, 0], -tp[:, 2]])]
+    if coverage is not None and len(coverage.faces):
+        sel = _subsample(len(coverage.faces), cfg.max_mesh_faces)
+        c = coverage.centroid[sel]
+        inc = np.degrees(coverage.best_incidence_rad[sel])
+        im = np.isfinite(inc)
+        ax.scatter(c[~im, 1], c[~im, 0], -c[~im, 2], s=2, c="0.7", depthshade=False, linewidths=0)
+        ax.scatter(
+            c[im, 1],
+            c[im, 0],
+            -c[im, 2],
+            s=2,
+            c=inc[im],
+            cmap="viridis",
+            vmin=0,
+            vmax=90,
+            depthshade=False,
+            linewidths=0,
+        )
+        allp.append(np.column_stack([c[:, 1], c[:, 0], -c[:, 2]]))
+    if log.plan is not None:
+        for i, lp in enumerate(log.plan.loops):
+            ax.plot(
+                lp.path[:, 1],
+                lp.path[:, 0],
+                -lp.depth_m,
+                "--",
+                color="#ff7f0e",
+                lw=1.0,
+                label="planned loops" if i == 0 else None,
+            )
+    allp = np.vstack(allp)
+    ax.plot(tp[:, 1], tp[:, 0], -tp[:, 2], color="#c44e52", lw=1.0, label="true trajectory")
+    allp = allp[np.isfinite(allp).all(axis=1)]
+    lo, hi = allp.min(axis=0), allp.max(axis=0)
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_zlim(lo[2], hi[2])
+    ax.set_box_aspect(np.maximum(hi - lo, 1e-3))
+    ax.set_xlabel("east [m]")
+    ax.set_ylabel("north [m]")
+    ax.set_zlabel("−depth [m]")
+    ax.legend(loc="upper left", fontsize=8)
+    ax.set_title(
+        "3D view: target surface coloured by best incidence 0–90° (grey: not imaged)", fontsize=10
+    )
+    return fig
+
+
+def plot_error_histograms(log: MissionLog, cfg: FigureConfig) -> Figure:
+    """Histograms of δ − d̂, δ − true distance [m] and slope [deg] while following."""
+    from .metrics import following_mask
+
+    follow = following_mask(log)
+    series = (
+        (r"δ − $\hat{d}$ [m]", np.asarray(log.distance_error_m, dtype=float)[follow], "#4c72b0"),
+        (
+            "δ − true distance [m]",
+            np.asarray(log.true_distance_error_m, dtype=float)[follow],
+            "#c44e52",
+        ),
+        ("slope [deg]", np.degrees(np.asarray(log.slope_rad, dtype=float)[follow]), "#55a868"),
+    )
+    fig = _new((11, 3.6))
+    for ax, (label, x, colour) in zip(fig.subplots(1, 3), series, strict=True):
+        x = x[np.isfinite(x)]
+        if x.size:
+            ax.hist(x, bins=cfg.histogram_bins, color=colour, alpha=0.85)
+            ax.axvline(float(np.mean(x)), color="k", lw=1.0, label=f"mean {np.mean(x):.2f}")
+            ax.axvline(0.0, color="0.4", lw=0.8, ls=":")
+            ax.legend(fontsize=8)
+        else:
+            ax.text(0.5, 0.5, "no samples", ha="center", va="center", transform=ax.transAxes)
+        ax.set_xlabel(label)
+        ax.set_ylabel("samples")
+        ax.grid(alpha=0.3)
+    return fig
+
+
+def coverage_grid(
+    res, centre_ne: np.ndarray, az_bins: int, depth_bins: int, band_m: tuple[float, float]
+):
+    """Bin target faces into (depth, azimuth about ``centre_ne``) cells.
+
+    Returns azimuth edges (az_bins+1,) [deg], depth edges (depth_bins+1,) [m], the imaged
+    area fraction per cell (depth_bins, az_bins) (NaN: no target surface) and the
+    area-weighted mean best incidence of the imaged faces per cell [deg] (NaN: none).
+    """
+    c = res.centroid
+    az = np.degrees(np.arctan2(c[:, 1] - centre_ne[1], c[:, 0] - centre_ne[0])) % 360.0
+    az_edges = np.linspace(0.0, 360.0, az_bins + 1)
+    d_edges = np.linspace(band_m[0], band_m[1], depth_bins + 1)
+    w = res.area_m2
+    im = res.imaged
+    inc = np.degrees(np.nan_to_num(res.best_incidence_rad))
+    total, _, _ = np.histogram2d(c[:, 2], az, bins=(d_edges, az_edges), weights=w)
+    imaged, _, _ = np.histogram2d(c[:, 2], az, bins=(d_edges, az_edges), weights=w * im)
+    inc_sum, _, _ = np.histogram2d(c[:, 2], az, bins=(d_edges, az_edges), weights=w * im * inc)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        frac = np.where(total > 0, imaged / total, np.nan)
+        mean_inc = np.where(imaged > 0, inc_sum / imaged, np.nan)
+    return az_edges, d_edges, frac, mean_inc
+
+
+def plot_coverage_map(rep: Report, cfg: FigureConfig) -> Figure:
+    """Target surface unrolled as (azimuth about the area centre, depth): cells mostly
+    imaged are coloured by their mean best incidence, the rest grey; profile following
+    (left) against the overhead survey (right)."""
+    fig = _new((12, 4.8))
+    axes = fig.subplots(1, 2, sharey=True)
+    summary = rep.coverage.summary
+    centre = np.asarray(summary["area_ne_m"], dtype=float).mean(axis=0)
+    band = tuple(summary["band_m"])
+    mesh_cmap = matplotlib.colormaps["viridis"]
+    pc = None
+    for ax, (title, res) in zip(
+        axes, (("profile following", rep.coverage), ("overhead survey", rep.overhead)), strict=True
+    ):
+        if res is None or not len(res.faces):
+            ax.text(0.5, 0.5, "no target surface", ha="center", va="center", transform=ax.transAxes)
+            ax.set_title(title)
+            continue
+        az_e, d_e, frac, inc = coverage_grid(
+            res, centre, cfg.coverage_az_bins, cfg.coverage_depth_bins, band
+        )
+        ax.pcolormesh(
+            az_e,
+            d_e,
+            np.where(np.isfinite(frac), 1.0, np.nan),
+            cmap="Greys",
+            vmin=0,
+            vmax=4,
+            rasterized=True,
+        )
+        shown = np.where(frac >= 0.5, inc, np.nan)
+        pc = ax.pcolormesh(az_e, d_e, shown, cmap=mesh_cmap, vmin=0, vmax=90, rasterized=True)
+        frac_all = res.summary.get("fraction")
+        good = res.summary.get("fraction_good_incidence")
+        ax.set_title(
+            f"{title}: {100 * (frac_all or 0):.1f}% imaged, {100 * (good or 0):.1f}% at ≤ {res.summary['camera']['good_incidence_deg']:.0f}°",
+            fontsize=10,
+        )
+        ax.set_xlabel("azimuth from north about the area centre [deg]")
+        ax.set_xlim(0, 360)
+    axes[0].set_ylabel("depth [m]")
+    axes[0].set_ylim(band[1], band[0])
+    if pc is not None:
+        fig.colorbar(pc, ax=axes, label="mean best incidence [deg] (grey: not imaged)", shrink=0.9)
+    return fig
+
+
+def build_figures(rep: Report) -> dict[str, Figure]:
+    """All report figures by name (see :data:`FIGURES`); coverage figures need a mesh."""
+    cfg = rep.config.figures
+    figs = {
+        "distance_slope": plot_distance_slope(rep.log, cfg),
+        "top_view": plot_top_view(rep.log, rep.world_mesh, cfg),
+        "view_3d": plot_3d(rep.log, rep.world_mesh, rep.coverage, cfg),
+        "error_histograms": plot_error_histograms(rep.log, cfg),
+    }
+    if rep.coverage is not None:
+        figs["coverage_map"] = plot_coverage_map(rep, cfg)
+    return figs
+
+
+def save_figure(fig: Figure, path: Path, fmt: str, dpi: int) -> None:
+    """Write ``fig`` as ``fmt`` (png, svg or pdf)."""
+    fig.savefig(path, format=fmt, dpi=dpi)
+
+
+def figure_bytes(fig: Figure, fmt: str, dpi: int) -> bytes:
+    """``fig`` encoded as ``fmt``."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format=fmt, dpi=dpi)
+    return buf.getvalue()

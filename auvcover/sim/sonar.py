@@ -1,0 +1,317 @@
+"""Mechanically scanning pencil-beam sonar (Tritech SeaKing-like) and a multibeam
+alternative (paper §3.1, §6).
+
+Scanning model: the head steps by ``step_deg`` back and forth over ``sector_deg`` centred
+ahead, one beam per step, ``sector_period_s`` per sweep, so beam ``k`` fires at
+``k · sector_period_s / n_steps``. Multibeam model: every ``multibeam_period_s`` all bearings
+of the sector fire at once. The scan plane is the vehicle's horizontal plane (bearing +
+to starboard) or its vertical x-z plane (bearing + down); bearing 0 is ahead.
+
+Each beam is a cone of ``rays_per_beam`` rays (the axis plus a ring at half the beam width)
+cast against the true world from the sensor's true position; the first return of any ray is
+the beam's range, reported along the axis, so at oblique incidence the cone shortens the
+range towards the wall's normal distance. Then, per beam: returns closer than
+``min_range_m`` are blanked; Gaussian range noise; with ``outlier_prob`` the range is
+replaced by a spurious echo uniform between ``min_range_m`` and the true return (or the
+maximum range); with ``dropout_prob`` the beam has no return. Random draws per beam are
+fixed in number, so the same seed gives the same beams.
+
+Every beam carries its own time and the true and estimated poses at firing, interpolated
+linearly between the ends of the simulation step (per-beam stamping; paper §3.1).
+All rays of all beams of a step go to the world in one Embree call.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .config import SonarConfig
+from .world import World
+
+__all__ = ["SonarBatch", "Sonar", "beam_axes"]
+
+_EPS_T = 1e-9  # [s] beams exactly at a step's end belong to the next step
+_TWO_PI = 2.0 * math.pi
+
+
+@dataclass(frozen=True)
+class SonarBatch:
+    """The beams fired during one simulation step.
+
+    Attributes
+    ----------
+    t : (k,) float
+        Beam times [s].
+    bearing_rad : (k,) float
+        Bearing in the scan plane [rad]; 0 = ahead; horizontal: + starboard; vertical: + down.
+    range_m : (k,) float
+        Range along the beam axis from the sensor [m]; NaN = no return.
+    true_pose : (k, 4) float
+        True vehicle pose n, e, d [m], psi [rad] at firing.
+    est_pose : (k, 4) float
+        Navigation estimate at firing.
+    plane : str
+        ``"horizontal"`` or ``"vertical"``.
+    mount_m : (3,) float
+        Sensor position in the body frame (x fwd, y stbd, z down) [m].
+    """
+
+    t: np.ndarray
+    bearing_rad: np.ndarray
+    range_m: np.ndarray
+    true_pose: np.ndarray
+    est_pose: np.ndarray
+    plane: str
+    mount_m: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+
+def beam_axes(
+    pose: np.ndarray, bearing: np.ndarray, plane: str, mount: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Sensor origins and beam frames in NED.
+
+    Parameters
+    ----------
+    pose : (k, 4) float
+        Vehicle poses n, e, d [m], psi [rad].
+    bearing : (k,) float
+        Bearings in the scan plane [rad].
+    plane : str
+        ``"horizontal"`` or ``"vertical"``.
+    mount : (3,) float
+        Sensor position in the body frame [m].
+
+    Returns
+    -------
+    origin, axis, p_in, p_out : (k, 3) float each
+        Sensor positions [m]; unit beam axes; unit vectors across the beam in the scan
+        plane and out of it.
+    """
+    psi = pose[:, 3]
+    c, s = np.cos(psi), np.sin(psi)
+    origin = np.empty((len(psi), 3))
+    origin[:, 0] = pose[:, 0] + c * mount[0] - s * mount[1]
+    origin[:, 1] = pose[:, 1] + s * mount[0] + c * mount[1]
+    origin[:, 2] = pose[:, 2] + mount[2]
+    cb, sb = np.cos(bearing), np.sin(bearing)
+    zero = np.zeros_like(psi)
+    if plane == "horizontal":
+        ca, sa = np.cos(psi + bearing), np.sin(psi + bearing)
+        axis = np.stack([ca, sa, zero], axis=1)
+        p_in = np.stack([-sa, ca, zero], axis=1)
+        p_out = np.stack([zero, zero, np.ones_like(psi)], axis=1)
+    else:
+        axis = np.stack([cb * c, cb * s, sb], axis=1)
+        p_in = np.stack([-sb * c, -sb * s, cb], axis=1)
+        p_out = np.stack([-s, c, zero], axis=1)
+    return origin, axis, p_in, p_out
+
+
+def _as_pose(x) -> np.ndarray:
+    return np.asarray(getattr(x, "eta", x), dtype=float)
+
+
+def _body_rays(bearings: np.ndarray, cone: np.ndarray, plane: str) -> np.ndarray:
+    """Cone rays of every bearing in the body frame: (n_bearings, n_rays, 3) unit vectors."""
+    cb, sb = np.cos(bearings), np.sin(bearings)
+    zero, one = np.zeros_like(cb), np.ones_like(cb)
+    if plane == "horizontal":
+        basis = np.stack(
+            [
+                np.stack([cb, sb, zero], 1),
+                np.stack([-sb, cb, zero], 1),
+                np.stack([zero, zero, one], 1),
+            ],
+            axis=1,
+        )
+    else:
+        basis = np.stack(
+            [
+                np.stack([cb, zero, sb], 1),
+                np.stack([-sb, zero, cb], 1),
+                np.stack([zero, one, zero], 1),
+            ],
+            axis=1,
+        )
+    # basis (n, 3 [axis, p_in, p_out], 3 xyz); cone (r, 3) → (n, r, 3)
+    return np.einsum("rj,njk->nrk", cone, basis)
+
+
+class Sonar:
+    """The simulated sonar head.
+
+    Parameters
+    ----------
+    cfg : SonarConfig
+        Model, geometry, timing and error parameters.
+    world : World
+        True world to ray-cast against.
+    rng : numpy.random.Generator
+        The sonar component's generator.
+    """
+
+    def __init__(self, cfg: SonarConfig, world: World, rng: np.random.Generator) -> None:
+        self.cfg = cfg
+        self.world = world
+        self.rng = rng
+        self.plane = cfg.plane
+        self.mount = np.array([cfg.mount_x_m, 0.0, cfg.mount_z_m])
+        sector = math.radians(cfg.sector_deg)
+        self._n_steps = max(1, round(cfg.sector_deg / cfg.step_deg))
+        step = sector / self._n_steps
+        self._full_circle = cfg.sector_deg >= 360.0 - 1e-9
+        n_pos = self._n_steps if self._full_circle else self._n_steps + 1
+        self.bearings = -0.5 * sector + step * np.arange(n_pos)
+        if cfg.model == "scanning":
+            self._beam_dt = cfg.sector_period_s / self._n_steps
+        else:
+            self._beam_dt = cfg.multibeam_period_s
+        half = 0.5 * math.radians(cfg.beam_width_deg)  # cone half-angle [rad]
+        m = cfg.rays_per_beam - 1
+        phi = 2.0 * math.pi * np.arange(m) / max(m, 1)
+        # cone rays in beam coordinates: (along axis, along p_in, along p_out)
+        self._cone = np.vstack(
+            [
+                [[1.0, 0.0, 0.0]],
+                np.stack(
+                    [
+                        np.full(m, math.cos(half)),
+                        math.sin(half) * np.cos(phi),
+                        math.sin(half) * np.sin(phi),
+                    ],
+                    axis=1,
+                ),
+            ]
+        )
+
+        self._rays = {
+            pl: _body_rays(self.bearings, self._cone, pl) for pl in ("horizontal", "vertical")
+        }
+        self._rays_py = {
+            pl: [[tuple(r) for r in b] for b in rays.tolist()] for pl, rays in self._rays.items()
+        }
+        self._mount_f = tuple(float(x) for x in self.mount)
+
+    def set_plane(self, plane: str) -> None:
+        """Turn the head on its rotary support to scan ``"horizontal"`` or ``"vertical"``."""
+        if plane not in ("horizontal", "vertical"):
+            raise ValueError(f"plane must be 'horizontal' or 'vertical', got {plane!r}")
+        self.plane = plane
+
+    def step(self, t0: float, dt: float, true0, true1, est0, est1) -> SonarBatch:
+        """Fire every beam whose time falls in [t0, t0 + dt).
+
+        Parameters
+        ----------
+        t0, dt : float
+            Step start and length [s].
+        true0, true1 : (4,) float or VehicleState
+            True pose at the start and the end of the step.
+        est0, est1 : (4,) float or VehicleState
+            Navigation estimate at the start and the end of the step.
+
+        Returns
+        -------
+        SonarBatch
+            Possibly empty (k = 0).
+        """
+        cfg = self.cfg
+        bdt = self._beam_dt
+        k0 = math.ceil((t0 - _EPS_T) / bdt)
+        k1 = math.ceil((t0 + dt - _EPS_T) / bdt)
+        plane = self.plane
+        if k1 <= k0:
+            e = np.empty(0)
+            return SonarBatch(e, e, e, np.empty((0, 4)), np.empty((0, 4)), plane, self.mount)
+        # poses at each firing time, interpolated between the step's ends (headings the
+        # short way round); plain floats: a step holds only a few beams
+        a0 = _as_pose(true0).tolist() + _as_pose(est0).tolist()
+        da = [
+            y - x
+            for x, y in zip(a0, _as_pose(true1).tolist() + _as_pose(est1).tolist(), strict=True)
+        ]
+        da[3] = (da[3] + math.pi) % _TWO_PI - math.pi
+        da[7] = (da[7] + math.pi) % _TWO_PI - math.pi
+        fire_t = [k * bdt for k in range(k0, k1)]
+        poses = []
+        for tau in fire_t:
+            f = (tau - t0) / dt
+            q = [x + f * y for x, y in zip(a0, da, strict=True)]
+            q[3] = (q[3] + math.pi) % _TWO_PI - math.pi
+            q[7] = (q[7] + math.pi) % _TWO_PI - math.pi
+            poses.append(q)
+        mx, my, mz = self._mount_f
+        world = self.world
+        ox0, oy0, oz0 = world.offset_f
+        if cfg.model == "scanning":
+            n = self._n_steps
+            if self._full_circle:
+                idx = [k % n for k in range(k0, k1)]
+            else:
+                idx = [k % (2 * n) for k in range(k0, k1)]
+                idx = [i if i <= n else 2 * n - i for i in idx]
+            body = self._rays_py[plane]
+            o_list: list[float] = []
+            d_list: list[float] = []
+            for q, i in zip(poses, idx, strict=True):
+                c, s = math.cos(q[3]), math.sin(q[3])
+                o = (q[0] + c * mx - s * my - ox0, q[1] + s * mx + c * my - oy0, q[2] + mz - oz0)
+                for x, y, z in body[i]:
+                    d_list += (c * x - s * y, s * x + c * y, z)
+                    o_list += o
+            origins = np.array(o_list, dtype=np.float32).reshape(-1, 3)
+            dirs = np.array(d_list, dtype=np.float32).reshape(-1, 3)
+            t = np.array(fire_t)
+            pose_arr = np.array(poses)
+        else:
+            nb = len(self.bearings)
+            idx = list(range(nb)) * len(fire_t)
+            body = self._rays[plane]  # (nb, r, 3)
+            o_parts, d_parts = [], []
+            for q in poses:
+                c, s = math.cos(q[3]), math.sin(q[3])
+                d = np.empty(body.shape, dtype=np.float32)
+                d[..., 0] = c * body[..., 0] - s * body[..., 1]
+                d[..., 1] = s * body[..., 0] + c * body[..., 1]
+                d[..., 2] = body[..., 2]
+                o = (q[0] + c * mx - s * my - ox0, q[1] + s * mx + c * my - oy0, q[2] + mz - oz0)
+                d_parts.append(d.reshape(-1, 3))
+                o_parts.append(np.broadcast_to(np.array(o, dtype=np.float32), (d.size // 3, 3)))
+            origins = np.concatenate(o_parts)
+            dirs = np.concatenate(d_parts)
+            t = np.repeat(np.array(fire_t), nb)
+            pose_arr = np.repeat(np.array(poses), nb, axis=0)
+        k = len(idx)
+        nr = len(self._cone)
+        r_min = world.cast_local(origins, dirs, cfg.max_range_m).reshape(k, nr).min(axis=1)
+        # one fixed set of draws per beam, whatever the geometry: reproducible streams
+        z = self.rng.standard_normal(k).tolist()
+        u = self.rng.random((k, 3)).tolist()
+        lo, hi = cfg.min_range_m, cfg.max_range_m
+        sig, p_out, p_drop = cfg.range_noise_m, cfg.outlier_prob, cfg.dropout_prob
+        meas = []
+        for r, zj, (u0, u1, u2) in zip(r_min.tolist(), z, u, strict=True):
+            if r < lo:
+                r = math.inf  # blanked
+            if u0 < p_out:
+                m = lo + u1 * (min(r, hi) - lo)
+            else:
+                m = r + sig * zj
+            if u2 < p_drop or not lo <= m <= hi:
+                m = math.nan
+            meas.append(m)
+        return SonarBatch(
+            t,
+            self.bearings[idx],
+            np.array(meas),
+            pose_arr[:, :4],
+            pose_arr[:, 4:],
+            plane,
+            self.mount,
+        )

@@ -1,0 +1,281 @@
+"""The true world the simulator ray-casts against (paper §3.1, §7: the structure the
+sonar sees, as opposed to the inaccurate prior the planner used).
+
+The world is a triangle mesh in local NED. Ray casting goes straight to an Embree scene
+(``embreex``, the engine behind trimesh's fast intersector), one batched call per query, so
+the sonar, the clearance check and the true following distance each cost a few tens of
+microseconds per simulation step.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from ..bathymetry.core import Bathymetry
+from ..errors import MissingExtraError, SimulationError
+from .config import WorldConfig
+
+__all__ = ["World", "load_world", "sphere_directions"]
+
+log = logging.getLogger(__name__)
+
+
+def sphere_directions(n: int) -> np.ndarray:
+    """Near-uniform unit directions on the sphere (Fibonacci lattice).
+
+    Parameters
+    ----------
+    n : int
+        Number of directions.
+
+    Returns
+    -------
+    (n, 3) float
+        Unit vectors.
+    """
+    i = np.arange(n, dtype=float) + 0.5
+    z = 1.0 - 2.0 * i / n
+    rho = np.sqrt(np.maximum(0.0, 1.0 - z * z))
+    phi = i * math.pi * (3.0 - math.sqrt(5.0))
+    return np.stack([rho * np.cos(phi), rho * np.sin(phi), z], axis=1)
+
+
+class World:
+    """The true world: a mesh in NED with batched ray casting and clearance queries.
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+        True world surface, vertices (n, 3) north, east, depth [m].
+    prior : Bathymetry
+        The (degraded) prior the plan was made on; kept so both can be recorded.
+    cfg : WorldConfig
+        Ray counts of the clearance and following-distance queries.
+    truth : Bathymetry, optional
+        The full-resolution bathymetry the mesh came from, when there is one.
+
+    Raises
+    ------
+    MissingExtraError
+        When trimesh's intersector is not the Embree one (``embreex`` missing).
+    SimulationError
+        When the mesh has no faces.
+    """
+
+    def __init__(
+        self,
+        mesh: trimesh.Trimesh,
+        prior: Bathymetry,
+        cfg: WorldConfig | None = None,
+        truth: Bathymetry | None = None,
+    ) -> None:
+        cfg = cfg or WorldConfig()
+        if len(mesh.faces) == 0:
+            raise SimulationError("the world mesh has no faces", hint="check world.source")
+        try:
+            from embreex import rtcore_scene
+            from embreex.mesh_construction import TriangleMesh
+            from trimesh.ray.ray_pyembree import RayMeshIntersector
+        except ImportError:
+            raise MissingExtraError(
+                "ray casting needs embreex (trimesh would fall back to a ~100x slower intersector)",
+                hint="pip install embreex",
+            ) from None
+        if not isinstance(mesh.ray, RayMeshIntersector):
+            raise MissingExtraError(
+                f"trimesh uses {type(mesh.ray).__name__}, not the Embree intersector",
+                hint="pip install embreex",
+            )
+        self.mesh = mesh
+        self.prior = prior
+        self.truth = truth
+        self.cfg = cfg
+        # Embree works in float32: shift to the mesh's corner so precision stays ~1e-5 m.
+        self._offset = np.asarray(mesh.bounds[0], dtype=float)
+        #: the shift applied before Embree's float32 (n, e, d) [m], as floats
+        self.offset_f = tuple(float(x) for x in self._offset)
+        self._scene = rtcore_scene.EmbreeScene()
+        TriangleMesh(
+            scene=self._scene,
+            vertices=(np.asarray(mesh.vertices, dtype=float) - self._offset).astype(np.float32),
+            indices=np.asarray(mesh.faces, dtype=np.int32),
+        )
+        self._clear_dirs = sphere_directions(cfg.clearance_rays)
+        nh = cfg.following_rays
+        self._fan_h = np.linspace(-0.5 * math.pi, 0.5 * math.pi, nh)
+        self._fan_v = np.linspace(-math.pi, math.pi, 2 * (nh - 1), endpoint=False)
+
+    @classmethod
+    def from_mesh(cls, mesh: trimesh.Trimesh, cfg: WorldConfig | None = None) -> World:
+        """A world whose prior is the mesh itself (tests, scripted scenes)."""
+        prior = Bathymetry(source="mesh", origin=np.zeros(3), mesh=mesh)
+        return cls(mesh, prior, cfg)
+
+    # ------------------------------------------------------------------ ray casting
+    def cast(self, origins: np.ndarray, dirs: np.ndarray, max_range: float) -> np.ndarray:
+        """First-hit range of a batch of rays (one Embree call).
+
+        Parameters
+        ----------
+        origins : (k, 3) float
+            Ray origins, NED [m].
+        dirs : (k, 3) float
+            Unit ray directions, NED.
+        max_range : float
+            Rays are cut at this range [m].
+
+        Returns
+        -------
+        (k,) float
+            Range to the first hit [m]; NaN when nothing is hit within ``max_range``.
+        """
+        r = self.cast_raw(origins, dirs, max_range)
+        r[np.isinf(r)] = np.nan
+        return r
+
+    def cast_raw(self, origins: np.ndarray, dirs: np.ndarray, max_range: float) -> np.ndarray:
+        """:meth:`cast` with ``inf`` instead of NaN for no hit (cheaper to reduce)."""
+        origins = np.asarray(origins, dtype=float).reshape(-1, 3) - self._offset
+        return self.cast_local(origins.astype(np.float32), dirs, max_range)
+
+    def cast_local(self, origins: np.ndarray, dirs: np.ndarray, max_range: float) -> np.ndarray:
+        """Raw cast: origins already shifted by ``-offset`` (see :attr:`offset_f`).
+
+        Parameters
+        ----------
+        origins : (k, 3) float32
+            Ray origins minus the world's offset [m].
+        dirs : (k, 3) float32
+            Unit directions.
+        max_range : float
+            [m].
+
+        Returns
+        -------
+        (k,) float
+            Ranges [m], ``inf`` for no hit.
+        """
+        k = origins.shape[0]
+        if k == 0:
+            return np.empty(0)
+        res = self._scene.run(
+            origins,
+            np.asarray(dirs, dtype=np.float32).reshape(-1, 3),
+            dists=np.full(k, max_range, dtype=np.float32),
+            output=1,
+        )
+        return np.where(res["geomID"] < 0, np.inf, res["tfar"])
+
+    # ------------------------------------------------------------------ queries
+    def clearance(self, eta: np.ndarray, size: tuple[float, float, float]) -> float:
+        """Distance from the vehicle's hull box to the world.
+
+        The hull is the box ``size`` = (length, width, height) [m] centred on the vehicle
+        origin and aligned with the body axes at pose ``eta`` = (n, e, d, psi). Rays in
+        ``cfg.clearance_rays`` near-uniform directions are cast from the hull centre out to
+        the hull's half-diagonal plus ``cfg.clearance_search_m``; the clearance is the
+        smallest distance from a hit point to the box. It is exact for a surface parallel
+        to a hull face and within a few centimetres for an oblique one (tests measure it).
+
+        Returns
+        -------
+        float
+            Clearance [m]; <= 0 when the surface cuts into the hull (minus the depth of the
+            deepest sampled point inside it); ``cfg.clearance_search_m`` when nothing is
+            within that distance (read it as "at least this much"). A hull entirely inside
+            a solid reads as its distance to the surface, since the surface was crossed
+            (clearance <= 0) on the way in.
+        """
+        half = 0.5 * np.asarray(size, dtype=float)
+        search = self.cfg.clearance_search_m
+        reach = float(np.linalg.norm(half)) + search
+        c, s = math.cos(eta[3]), math.sin(eta[3])
+        db = self._clear_dirs
+        dw = np.empty_like(db)
+        dw[:, 0] = c * db[:, 0] - s * db[:, 1]
+        dw[:, 1] = s * db[:, 0] + c * db[:, 1]
+        dw[:, 2] = db[:, 2]
+        origin = np.asarray(eta[:3], dtype=float)
+        r = self.cast(np.broadcast_to(origin, dw.shape), dw, reach)
+        hit = np.isfinite(r)
+        if not hit.any():
+            return float(search)
+        p = np.abs(db[hit] * r[hit, None])
+        outside = np.linalg.norm(np.maximum(p - half, 0.0), axis=1)
+        inside = np.all(p < half, axis=1)
+        dist = np.where(inside, -np.min(half - p, axis=1), outside)
+        return float(min(dist.min(), search))
+
+    def following_distance(self, eta: np.ndarray, plane: str, max_range: float) -> float:
+        """True distance to the structure in the following plane (for scoring).
+
+        A fan of rays from the vehicle origin: ``cfg.following_rays`` rays over ±90° about
+        the heading in the horizontal plane (``"horizontal"``), or twice as many over the
+        full circle of the vehicle's vertical x-z plane (``"vertical"``).
+
+        Parameters
+        ----------
+        eta : (4,) float
+            True pose n, e, d [m], psi [rad].
+        plane : str
+            ``"horizontal"`` or ``"vertical"``.
+        max_range : float
+            Fan range [m].
+
+        Returns
+        -------
+        float
+            Smallest range [m], NaN if nothing is within ``max_range``.
+        """
+        psi = float(eta[3])
+        if plane == "horizontal":
+            ang = psi + self._fan_h
+            dirs = np.stack([np.cos(ang), np.sin(ang), np.zeros_like(ang)], axis=1)
+        elif plane == "vertical":
+            cb, sb = np.cos(self._fan_v), np.sin(self._fan_v)
+            dirs = np.stack([cb * math.cos(psi), cb * math.sin(psi), sb], axis=1)
+        else:
+            raise ValueError(f"plane must be 'horizontal' or 'vertical', got {plane!r}")
+        origin = np.asarray(eta[:3], dtype=float)
+        r = self.cast(np.broadcast_to(origin, dirs.shape), dirs, max_range)
+        if not np.isfinite(r).any():
+            return math.nan
+        return float(np.nanmin(r))
+
+
+def load_world(cfg: WorldConfig, base_dir: Path, rng: np.random.Generator) -> World:
+    """Build the true world and its degraded prior from the mission's ``world:`` section.
+
+    Parameters
+    ----------
+    cfg : WorldConfig
+        ``source`` is a bathymetry/mesh file relative to ``base_dir`` or ``builtin:NAME``;
+        ``prior`` says how the prior differs from the truth.
+    base_dir : Path
+        Folder of the mission file.
+    rng : numpy.random.Generator
+        The world component's generator (prior noise).
+
+    Returns
+    -------
+    World
+    """
+    from .. import bathymetry
+
+    src = cfg.source
+    if src.startswith("builtin:"):
+        truth = bathymetry.builtin(src.split(":", 1)[1])
+    else:
+        path = Path(src)
+        if not path.is_absolute():
+            path = Path(base_dir) / path
+        truth = bathymetry.load(path, z_is_depth=cfg.z_is_depth, file_frame=cfg.file_frame)
+    mesh = truth.mesh if truth.mesh is not None else bathymetry.surface_mesh(truth)
+    prior = bathymetry.degrade(truth, cfg.prior, rng)
+    log.info("world %s: %d faces", src, len(mesh.faces))
+    return World(mesh, prior, cfg, truth=truth)

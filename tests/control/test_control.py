@@ -1,0 +1,258 @@
+"""Control: PI, horizontal follower (§4.1), vertical follower (§4.2), setpoint merge."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from auvcover.control.config import DepthConfig, HorizontalConfig, VerticalConfig
+from auvcover.control.hold import DepthHold, goto_setpoint, heading_rate
+from auvcover.control.horizontal import FOLLOW, RECOVERY, TURN90, HorizontalFollower
+from auvcover.control.pi import PI, wrap_angle
+from auvcover.control.setpoint import Setpoint, merge_setpoints
+from auvcover.control.vertical import VerticalFollower, select_behaviour
+
+
+@dataclass(frozen=True)
+class Est:
+    """Synthetic estimate with the fields the followers read (ProfileEstimate protocol)."""
+
+    a: float = 0.0
+    d: float = 5.0
+    detected: bool = True
+    t_newest: float = 0.0
+
+
+NONE = Est(detected=False, d=float("nan"), a=float("nan"))
+
+
+def test_pi_saturates_and_does_not_wind_up():
+    pi = PI(kp=1.0, ki=0.5, limit=0.3)
+    for _ in range(1000):  # 100 s of a large error
+        out = pi.update(10.0, 0.1)
+    assert out == pytest.approx(0.3)
+    assert abs(pi.integral) <= 0.3 + 1e-12
+    # without windup, a small opposite error brings the output out of saturation at once
+    out = pi.update(-0.5, 0.1)
+    assert out < 0.3 - 0.4
+
+
+def test_pi_removes_steady_state_error_on_first_order_plant():
+    pi = PI(kp=0.8, ki=0.3, limit=2.0)
+    y, dt, disturbance = 0.0, 0.1, -0.2
+    for _ in range(2000):
+        u = pi.update(1.0 - y, dt)
+        y += dt * (u + disturbance)
+    assert y == pytest.approx(1.0, abs=1e-3)
+
+
+def test_wrap_angle():
+    assert wrap_angle(3 * math.pi) == pytest.approx(-math.pi)
+    assert wrap_angle(-0.1) == pytest.approx(-0.1)
+    assert wrap_angle(2 * math.pi + 0.2) == pytest.approx(0.2)
+
+
+def test_merge_priority_and_limits():
+    lim = (1.0, 0.5, 0.5, 0.5)
+    out = merge_setpoints([Setpoint(u=2.0, r=-3.0), Setpoint(u=0.1, v=0.2, w=-0.7)], lim)
+    np.testing.assert_allclose(out, [1.0, 0.2, -0.5, -0.5])
+    np.testing.assert_allclose(merge_setpoints([Setpoint()], lim), [0, 0, 0, 0])
+
+
+def test_follow_signs_and_sway_rule():
+    cfg = HorizontalConfig(offset_m=5.0, sway_speed_mps=0.3)
+    f = HorizontalFollower(cfg)
+    sp = f.step(Est(a=0.0, d=5.2), NONE, 0.0, 0.1, 0.0)
+    assert sp.u > 0 and abs(sp.r) < 1e-12 and sp.v == pytest.approx(0.3)
+    assert f.e_hf == pytest.approx(-0.2)
+    f.reset()
+    sp = f.step(Est(a=0.0, d=4.0), NONE, 0.0, 0.1, 0.0)  # too close and out of tolerance
+    assert sp.u < 0 and sp.v == 0.0
+    f.reset()
+    sp = f.step(Est(a=0.5, d=5.0), NONE, 0.0, 0.1, 0.0)  # wall recedes to starboard
+    assert sp.r < 0 and sp.v == 0.0  # atan(0.5) = 26.6° > 10° tolerance
+    f.reset()
+    sp = f.step(Est(a=-0.1, d=5.0), NONE, 0.0, 0.1, 0.0)
+    assert sp.r > 0 and sp.v == pytest.approx(0.3)  # 5.7° within tolerance
+
+
+def _wall_estimate(pos, psi, wall_n):
+    """Front estimate of an infinite wall ``north = wall_n`` seen from pose (pos, psi)."""
+    # body x along heading; the wall x = a·y + b in body frame
+    c, s = math.cos(psi), math.sin(psi)
+    if c <= 0.1:
+        return NONE
+    dist_ahead = (wall_n - pos[0]) / c  # along the bow
+    a = s / c  # x increases with y when the bow points east of north
+    return Est(a=a, d=dist_ahead, detected=True)
+
+
+def test_follow_converges_on_a_straight_wall():
+    cfg = HorizontalConfig(offset_m=5.0)
+    f = HorizontalFollower(cfg)
+    pos = np.array([0.0, 0.0])
+    psi = math.radians(20.0)
+    dt = 0.1
+    east0 = pos[1]
+    for k in range(3000):
+        sp = f.step(_wall_estimate(pos, psi, 7.0), NONE, psi, dt, k * dt)
+        c, s = math.cos(psi), math.sin(psi)
+        pos = pos + dt * np.array([c * sp.u - s * sp.v, s * sp.u + c * sp.v])
+        psi = wrap_angle(psi + dt * sp.r)
+    assert f.mode == FOLLOW
+    assert abs(7.0 - pos[0] - 5.0) < 0.05  # true distance error
+    assert abs(math.degrees(psi)) < 0.5
+    assert pos[1] - east0 > 0.25 * 300 * 0.8  # advanced to starboard (east) most of the time
+
+
+def test_turn90_on_right_detection():
+    cfg = HorizontalConfig(offset_m=5.0, turn_rate_degps=15.0)
+    f = HorizontalFollower(cfg)
+    psi, dt = 0.0, 0.1
+    sp = f.step(Est(d=5.0), Est(d=4.5), psi, dt, 0.0)
+    assert f.mode == TURN90 and sp.r > 0 and sp.u == 0 and sp.v == 0
+    assert f.events[-1][0] == "turn90"
+    steps = 0
+    while f.mode == TURN90 and steps < 200:
+        psi = wrap_angle(psi + dt * sp.r)
+        sp = f.step(Est(d=5.0), NONE, psi, dt, steps * dt)
+        steps += 1
+    assert f.mode == FOLLOW
+    assert abs(math.degrees(psi) - 90.0) <= cfg.turn_tolerance_deg + 1.5
+    assert 55 <= steps <= 65  # 90° at 15°/s = 6 s
+    # a right profile farther than δh does not trigger
+    f.reset()
+    f.step(Est(d=5.0), Est(d=5.5), 0.0, dt, 0.0)
+    assert f.mode == FOLLOW
+
+
+def test_recovery_traces_circle_of_radius_offset():
+    cfg = HorizontalConfig(offset_m=4.0, sway_speed_mps=0.3, recovery_min_sector_deg=30.0)
+    f = HorizontalFollower(cfg)
+    pos, psi, dt = np.array([0.0, 0.0]), 0.0, 0.05
+    centre = np.array([4.0, 0.0])
+    radii, misalign = [], []
+    swept = 0.0
+    for k in range(400):
+        detected = swept > math.radians(10.0)  # reappears early: must be ignored until 30°
+        front = (
+            Est(d=4.0)
+            if detected and swept > math.radians(35.0)
+            else (Est(d=4.0) if detected else NONE)
+        )
+        sp = f.step(front, NONE, psi, dt, k * dt)
+        if f.mode != RECOVERY:
+            break
+        c, s = math.cos(psi), math.sin(psi)
+        pos = pos + dt * np.array([c * sp.u - s * sp.v, s * sp.u + c * sp.v])
+        psi = wrap_angle(psi + dt * sp.r)
+        swept += abs(dt * sp.r)
+        rel = centre - pos
+        radii.append(np.linalg.norm(rel))
+        misalign.append(abs(wrap_angle(math.atan2(rel[1], rel[0]) - psi)))
+    assert f.mode == FOLLOW
+    assert math.degrees(swept) >= 30.0
+    assert max(abs(np.array(radii) - 4.0)) < 0.02
+    assert math.degrees(max(misalign)) < 0.5
+    # counter-clockwise seen from above: heading decreased (wraps the convex corner)
+    assert psi < 0
+    kinds = [k for k, _ in f.events]
+    assert kinds == ["recovery_start", "recovery_end"]
+
+
+def test_recovery_gives_up_after_max_sector():
+    cfg = HorizontalConfig(offset_m=2.0, recovery_max_sector_deg=90.0)
+    f = HorizontalFollower(cfg)
+    psi, dt = 0.0, 0.1
+    for k in range(2000):
+        sp = f.step(NONE, NONE, psi, dt, k * dt)
+        psi = wrap_angle(psi + dt * sp.r)
+        if f.lost:
+            break
+    assert f.lost and f.mode == RECOVERY
+    assert [k for k, _ in f.events][-1] == "profile_lost"
+
+
+def test_depth_hold_and_goto():
+    dh = DepthHold(DepthConfig(), max_heave_mps=0.5)
+    assert dh.step(10.0, 2.0, 0.1) == pytest.approx(0.5)
+    assert dh.step(10.0, 10.5, 0.1) < 0
+    assert heading_rate(math.radians(10), 0.0, 0.8, 1.0) == pytest.approx(0.8 * math.radians(10))
+    sp = goto_setpoint(
+        (0.0, 0.0, 0.0, math.pi / 2), (10.0, 0.0, 0.0), 0.5, math.pi / 2, 0.8, 0.3, 2.0
+    )
+    # facing east, target north → move to port (negative sway), no surge
+    assert sp.u == pytest.approx(0.0, abs=1e-9) and sp.v == pytest.approx(-0.5)
+    sp = goto_setpoint((0.0, 0.0, 0.0, 0.0), (1.0, 0.0, 0.0), 0.5, 0.0, 0.8, 0.3, 2.0)
+    assert sp.u == pytest.approx(0.25)  # slowed within 2 m
+
+
+def test_multiplexer_rules():
+    ests = {"bottom": Est(d=2, t_newest=10.0), "cliff": Est(d=3, t_newest=9.0), "ceiling": NONE}
+    assert select_behaviour(ests, {"bottom": 5.0, "cliff": 8.0}, "onset") == "cliff"
+    assert select_behaviour(ests, {"bottom": 5.0, "cliff": 8.0}, "newest") == "bottom"
+    assert select_behaviour(ests, {}, "nearest") == "bottom"
+    assert select_behaviour(ests, {}, "nearest", current="cliff", hysteresis_m=1.5) == "cliff"
+    assert select_behaviour(ests, {}, "nearest", current="cliff", hysteresis_m=0.5) == "bottom"
+    steep = {"bottom": Est(d=2, a=5.0), "cliff": Est(d=3)}
+    assert select_behaviour(steep, {}, "nearest", max_slope=1.0) == "cliff"
+    assert (
+        select_behaviour({"bottom": NONE, "cliff": NONE, "ceiling": NONE}, {}, "onset") == "search"
+    )
+
+
+def _vert(**kw):
+    return VerticalFollower(VerticalConfig(offset_m=2.0, **kw), DepthConfig(), 0.0, 0.5)
+
+
+def test_vertical_bottom_cliff_signs():
+    v = _vert()
+    sp = v.step({"bottom": Est(d=2.5, a=0.0, t_newest=1.0)}, 0.0, 10.0, 0.1, 1.0)
+    assert v.behaviour == "bottom" and sp.w > 0 and sp.u > 0  # too high → descend, advance
+    # equally near: the engaged behaviour keeps control (hysteresis)
+    v.step({"bottom": Est(d=2.0), "cliff": Est(d=2.1, t_newest=1.1)}, 0.0, 10.0, 0.1, 1.1)
+    assert v.behaviour == "bottom"
+    sp = v.step(
+        {"bottom": Est(d=2.0), "cliff": Est(d=1.6, a=0.0, t_newest=1.1)}, 0.0, 10.0, 0.1, 1.1
+    )
+    assert v.behaviour == "cliff" and sp.w < 0  # the nearer cliff takes over: climb
+    assert sp.u < 0  # 1.6 m < δv: also backs off
+    sp = v.step({"cliff": Est(d=2.0, a=0.0)}, 0.0, 10.0, 0.1, 1.2)
+    assert abs(sp.u) < 0.01 and sp.w == pytest.approx(-0.3)  # on distance: climbs at V
+    # a steep fit is the profile's end seen edge-on: not a candidate
+    v.step({"cliff": Est(d=2.0, a=3.0)}, 0.0, 10.0, 0.1, 1.3)
+    assert v.behaviour == "search"
+
+
+def test_ceiling_turn_engages_and_reverts():
+    v = _vert(turn_rate_degps=30.0)
+    psi, dt, t = 0.0, 0.1, 0.0
+    v.step({"cliff": Est(d=2.0)}, psi, 10.0, dt, t)
+    ests = {"cliff": Est(d=2.0), "ceiling": Est(d=1.5)}
+    turned = 0
+    for _ in range(200):
+        t += dt
+        sp = v.step(ests, psi, 10.0, dt, t)
+        psi = wrap_angle(psi + dt * sp.r)
+        if v.behaviour == "turn180":
+            turned += 1
+        if v.behaviour == "ceiling":
+            break
+    assert v.flipped and v.behaviour == "ceiling"
+    assert abs(abs(math.degrees(psi)) - 180.0) < 4.0
+    assert 55 <= turned <= 65  # 180° at 30°/s
+    sp = v.step({"ceiling": Est(d=2.4)}, psi, 10.0, dt, t + dt)
+    assert sp.u > 0 and sp.w < 0  # forward, rising towards the ceiling
+    # the ceiling vanishes → revert the turn to the transect heading
+    for _ in range(200):
+        t += dt
+        sp = v.step({"bottom": Est(d=2.0)}, psi, 10.0, dt, t)
+        psi = wrap_angle(psi + dt * sp.r)
+        if not v.turning:
+            break
+    assert not v.flipped and abs(math.degrees(psi)) < 4.0
+    kinds = [k for k, _ in v.events]
+    assert kinds.count("ceiling_turn") == 2

@@ -1,0 +1,182 @@
+"""Profile estimation: the line fit, region geometry, detection on walls and the C-object."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import trimesh
+
+from auvcover.estimation import EstimationConfig, ProfileEstimator, fit_line, regions
+from auvcover.mapping import LocalMap, MappingConfig
+from auvcover.sim.config import CurrentConfig, NavigationConfig, SonarConfig, VehicleConfig
+from auvcover.sim.navigation import Navigation
+from auvcover.sim.sonar import Sonar
+from auvcover.sim.vehicle import Vehicle, VehicleState
+from auvcover.sim.world import World
+
+VEH = VehicleConfig()
+EST = EstimationConfig()
+
+
+def box(extent, centre):
+    b = trimesh.creation.box(extent)
+    b.apply_translation(centre)
+    return b
+
+
+def oblique_wall(d, theta_deg):
+    """Wall whose face is x = d + tan(θ)·y in NED around the origin (thickness 1 m)."""
+    th = math.radians(theta_deg)
+    b = box((1.0, 60.0, 40.0), (d * math.cos(th) + 0.5, 0.0, 0.0))
+    b.apply_transform(trimesh.transformations.rotation_matrix(-th, (0, 0, 1)))
+    return b
+
+
+def map_static(world, pose, seconds, sonar_cfg=None, seed=0):
+    sonar_cfg = sonar_cfg or SonarConfig()
+    sonar = Sonar(sonar_cfg, world, np.random.default_rng(seed))
+    lmap = LocalMap(MappingConfig(), sonar_cfg.max_range_m)
+    for i in range(round(seconds / 0.1)):
+        lmap.insert(sonar.step(i * 0.1, 0.1, pose, pose, pose, pose))
+    return lmap
+
+
+def test_fit_line_corrected_formulas():
+    rng = np.random.default_rng(0)
+    u = rng.uniform(-3, 3, 50)
+    v = 0.4 * u + 2.0 + rng.normal(0, 0.1, 50)
+    a, b = fit_line(u, v)
+    pa, pb = np.polyfit(u, v, 1)
+    assert (a, b) == pytest.approx((pa, pb), rel=1e-10)
+    assert all(math.isnan(x) for x in fit_line(np.ones(5), np.arange(5.0)))
+    assert all(math.isnan(x) for x in fit_line(np.ones(1), np.ones(1)))
+
+
+def test_region_boxes_from_hull_and_offset():
+    h = regions("horizontal", VEH, 5.0, EST)
+    assert set(h) == {"front", "right"}
+    lo, hi = h["front"]
+    assert lo == pytest.approx([0.75, -1.5, -1.0]) and hi == pytest.approx([10.75, 1.5, 1.0])
+    lo, hi = h["right"]
+    assert lo == pytest.approx([-1.75, 0.5, -1.0]) and hi == pytest.approx([1.75, 10.5, 1.0])
+    v = regions("vertical", VEH, 2.0, EST)
+    assert set(v) == {"bottom", "cliff", "ceiling"}
+    assert v["ceiling"][0][2] == pytest.approx(-4.5) and v["ceiling"][1][2] == pytest.approx(-0.5)
+    with pytest.raises(ValueError):
+        regions("diagonal", VEH, 2.0, EST)
+
+
+@pytest.mark.parametrize("d, theta", [(5.0, 0.0), (4.0, 15.0), (6.0, -20.0), (3.0, 8.0)])
+def test_front_fit_on_wall_at_distance_and_angle(d, theta):
+    world = World.from_mesh(oblique_wall(d, theta))
+    lmap = map_static(world, np.zeros(4), 4.4)  # one 4 s sector mapped
+    est = ProfileEstimator("horizontal", 5.0, VEH, EST).update(lmap, np.zeros(4), 4.4)["front"]
+    assert est.detected and est.n >= EST.min_points
+    assert est.d == pytest.approx(d, abs=0.1)
+    assert math.degrees(math.atan(est.a)) == pytest.approx(theta, abs=2.0)
+
+
+def test_front_slope_sign_when_vehicle_yawed():
+    # vehicle yawed 10° to starboard in front of a north-facing wall: the wall recedes to
+    # starboard (a > 0), so it must yaw to port (r < 0) by atan(a) to face it
+    world = World.from_mesh(box((1.0, 60.0, 40.0), (5.5, 0.0, 0.0)))
+    eta = np.array([0.0, 0.0, 0.0, math.radians(10.0)])
+    lmap = map_static(world, eta, 4.4)
+    est = ProfileEstimator("horizontal", 5.0, VEH, EST).update(lmap, eta, 4.4)["front"]
+    assert math.degrees(math.atan(est.a)) == pytest.approx(10.0, abs=2.0)
+    assert est.b == pytest.approx(5.0 / math.cos(math.radians(10.0)), abs=0.1)
+
+
+def test_right_region_detects_adjacent_wall_at_concave_corner():
+    corner = trimesh.util.concatenate(
+        [box((1.0, 40.0, 40.0), (5.5, 0.0, 0.0)), box((40.0, 1.0, 40.0), (-14.0, 3.5, 0.0))]
+    )
+    world = World.from_mesh(corner)
+    lmap = map_static(world, np.zeros(4), 8.4)
+    est = ProfileEstimator("horizontal", 5.0, VEH, EST).update(lmap, np.zeros(4), 8.4)
+    assert est["right"].detected
+    assert est["right"].d == pytest.approx(3.0, abs=0.15)
+    assert est["front"].d == pytest.approx(5.0, abs=0.15)
+    lone = World.from_mesh(box((1.0, 40.0, 40.0), (5.5, -18.0, 0.0)))  # no wall on the right
+    est = ProfileEstimator("horizontal", 5.0, VEH, EST).update(
+        map_static(lone, np.zeros(4), 8.4), np.zeros(4), 8.4
+    )
+    assert not est["right"].detected
+
+
+def c_object():
+    """A 'C' opening to the south: floor 2 m below, ceiling 2 m above, back wall 3 m ahead
+    of a vehicle at (0, 0, 10) heading north."""
+    return trimesh.util.concatenate(
+        [
+            box((16.0, 20.0, 1.0), (-3.0, 0.0, 12.5)),  # floor, top at z = 12
+            box((16.0, 20.0, 1.0), (-3.0, 0.0, 7.5)),  # ceiling, underside at z = 8
+            box((2.0, 20.0, 6.0), (4.0, 0.0, 10.0)),  # back wall, face at x = 3
+        ]
+    )
+
+
+def test_vertical_regions_each_detect_their_surface_on_the_c_object():
+    world = World.from_mesh(c_object())
+    eta = np.array([0.0, 0.0, 10.0, 0.0])
+    lmap = map_static(world, eta, 8.4, SonarConfig(plane="vertical"))
+    est = ProfileEstimator("vertical", 2.0, VEH, EST).update(lmap, eta, 8.4)
+    for name, dist in (("bottom", 2.0), ("ceiling", 2.0), ("cliff", 3.0)):
+        assert est[name].detected, name
+        assert est[name].d == pytest.approx(dist, abs=0.15), name
+        assert abs(est[name].a) < math.tan(math.radians(3.0)), name
+    assert all(math.isfinite(e.t_newest) and e.t_newest <= 8.4 for e in est.values())
+
+
+def test_update_period_and_newest_time():
+    world = World.from_mesh(box((1.0, 40.0, 40.0), (5.5, 0.0, 0.0)))
+    sonar = Sonar(SonarConfig(), world, np.random.default_rng(0))
+    lmap = LocalMap(MappingConfig(), 20.0)
+    pe = ProfileEstimator("horizontal", 5.0, VEH, EST)
+    p = np.zeros(4)
+    newest = []
+    for i in range(120):
+        lmap.insert(sonar.step(i * 0.1, 0.1, p, p, p, p))
+        out = pe.update(lmap, p, (i + 1) * 0.1)
+        assert out["front"].t <= (i + 1) * 0.1 + 1e-9
+        assert (i + 1) * 0.1 - out["front"].t < EST.update_period_s + 1e-9
+        newest.append(out["front"].t_newest)
+    assert pe.update(lmap, p, 12.05) is out  # within the period: the same estimates
+    ts = np.array([x for x in newest if math.isfinite(x)])
+    assert (np.diff(ts) >= 0).all() and ts[-1] > 10.0
+
+
+def run_pipeline(seed, steps=150):
+    """Vehicle + navigation + sonar + map + estimation, seeded as a mission would be."""
+    world = World.from_mesh(c_object())
+    ss = np.random.SeedSequence(seed).spawn(3)
+    init = VehicleState(np.array([-2.0, 0.0, 10.0, 0.0]), np.zeros(4))
+    veh = Vehicle(VEH, CurrentConfig(), np.random.default_rng(ss[0]), init)
+    nav = Navigation(NavigationConfig(), np.random.default_rng(ss[1]), init.eta)
+    sonar = Sonar(SonarConfig(plane="vertical"), world, np.random.default_rng(ss[2]))
+    lmap = LocalMap(MappingConfig(), 20.0)
+    pe = ProfileEstimator("vertical", 2.0, VEH, EST)
+    ranges, ests = [], []
+    for i in range(steps):
+        t = i * 0.1
+        true0, est0 = veh.state, nav.eta
+        true1 = veh.step(np.array([0.2, 0.0, 0.0, 0.0]), 0.1, t)
+        est1 = nav.step(true1, veh.ground_velocity, 0.1, t + 0.1)
+        b = sonar.step(t, 0.1, true0, true1, est0, est1)
+        ranges.append(b.range_m)
+        lmap.insert(b)
+        ests.append(pe.update(lmap, est1, t + 0.1))
+    return np.concatenate(ranges), lmap.occupied_points(), ests
+
+
+def test_same_seed_same_beams_map_and_estimates():
+    r1, m1, e1 = run_pipeline(11)
+    r2, m2, e2 = run_pipeline(11)
+    r3, _, _ = run_pipeline(12)
+    assert np.array_equal(r1, r2, equal_nan=True)
+    assert np.array_equal(m1, m2)
+    assert e1 == e2 or all(str(a[k]) == str(b[k]) for a, b in zip(e1, e2, strict=True) for k in a)
+    assert not np.array_equal(r1, r3, equal_nan=True)
+    assert e1[-1]["bottom"].detected and e1[-1]["ceiling"].detected

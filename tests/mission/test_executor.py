@@ -1,0 +1,156 @@
+"""Task executor: loop-closure rule, laps, transit/approach transitions, timeouts."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+import pytest
+
+from auvcover.mission.executor import CoverageExecutor, TransectExecutor
+from auvcover.mission.schema import ExecutorConfig, Mission, TransectConfig
+from auvcover.planning.types import CoveragePlan, Loop, PlanParams, Transit
+
+
+@dataclass(frozen=True)
+class Est:
+    a: float = 0.0
+    d: float = 5.0
+    detected: bool = True
+    t_newest: float = 0.0
+
+
+def _circle_mission(radius_path: float = 15.0, laps: int = 1, **ex) -> Mission:
+    """Island of radius 10 m at the origin, loop at Ω = 5 m, start south, facing north."""
+    ang = np.linspace(-0.5 * math.pi, 1.5 * math.pi, 200)  # counter-clockwise from the south
+    path = np.column_stack([np.sin(ang) * radius_path, np.cos(ang) * radius_path])  # n, e
+    start = path[0]
+    loop = Loop(
+        depth_m=10.0,
+        closed=True,
+        contour=path * (10.0 / radius_path),
+        path=path,
+        start=start,
+        start_heading_rad=math.atan2(-start[1], -start[0]),
+        length_m=2 * math.pi * radius_path,
+    )
+    tr = Transit(
+        np.array([[start[0] - 10, start[1], 0.0], [start[0], start[1], 10.0]]), "direct", 14.1
+    )
+    plan = CoveragePlan(PlanParams(offset_m=5.0), 2.0, (10.0,), (loop,), (tr,))
+    return Mission(plan=plan, origin=np.zeros(3), executor=ExecutorConfig(laps=laps, **ex))
+
+
+def _follow_circle(ex: CoverageExecutor, radius: float, turns: float, dt: float = 0.5) -> list[str]:
+    """Drive the executor's follow state along a circle of ``radius`` (counter-clockwise)."""
+    kinds = []
+    n = int(turns * 2 * math.pi * radius / (0.3 * dt))
+    loop = ex.plan.loops[0]
+    p = loop.start
+    ang0 = math.atan2(p[1], p[0])
+    for k in range(n):
+        ang = ang0 - 0.3 * dt * k / radius  # east → north … counter-clockwise in NED (n, e)
+        eta = np.array([radius * math.cos(ang), radius * math.sin(ang), 10.0, ang + math.pi])
+        ex.step(100.0 + k * dt, dt, eta, {"front": Est(), "right": Est(detected=False)})
+        kinds += [k_ for k_, _ in ex.events]
+        ex.events.clear()
+        if ex.state != "follow":
+            break
+    return kinds
+
+
+def _start_following(ex: CoverageExecutor) -> None:
+    loop = ex.plan.loops[0]
+    eta = np.array([loop.start[0], loop.start[1], 10.0, loop.start_heading_rad])
+    ex._begin_follow(99.0, eta)
+    ex.events.clear()
+
+
+def test_loop_closes_once_per_lap():
+    ex = CoverageExecutor(_circle_mission(laps=2))
+    _start_following(ex)
+    kinds = _follow_circle(ex, 15.0, 2.5)
+    assert kinds.count("loop_complete") == 2
+    assert ex.completed_loops == 1 and ex.state == "surface"
+
+
+def test_no_early_closure_when_track_returns_near_start():
+    ex = CoverageExecutor(_circle_mission())
+    _start_following(ex)
+    p0 = ex._p0.copy()
+    loop = ex.plan.loops[0]
+    # leave, come back to the start after only a third of the loop length: no closure
+    for k in range(60):
+        off = 6.0 * math.sin(math.pi * k / 59)
+        eta = np.array([p0[0] - off, p0[1] + 0.3 * k / 59, 10.0, loop.start_heading_rad])
+        ex.step(100 + k, 0.5, eta, {"front": Est(), "right": Est(detected=False)})
+    assert ex.state == "follow" and ex.completed_loops == 0
+    assert ex._travelled < ex.cfg.closure_min_fraction * loop.length_m
+
+
+def test_closure_by_gate_crossing_outside_radius():
+    """A return 3 m (> closure_radius 2 m) off the start still closes by the gate."""
+    ex = CoverageExecutor(_circle_mission())
+    _start_following(ex)
+    ex._travelled = 0.9 * ex.plan.loops[0].length_m
+    ex._left = True
+    p0, fwd, stbd = ex._p0, ex._fwd0, ex._stbd0
+    closed = []
+    for lat in (-1.0, -0.4, 0.2, 0.8):
+        p = p0 - 3.0 * fwd + lat * stbd  # 3 m back from the start, across the gate
+        closed.append(ex._closure(ex.plan.loops[0], p))
+    assert closed[:3] == [False, False, True]
+
+
+def test_transit_then_approach_then_follow():
+    m = _circle_mission()
+    ex = CoverageExecutor(m)
+    assert ex.state == "dive" and ex.reset_map
+    loop = m.plan.loops[0]
+    eta = np.array([loop.start[0], loop.start[1], 10.0, loop.start_heading_rad])
+    ex.step(50.0, 0.1, eta, {})
+    assert ex.state == "approach"
+    nu = ex.step(50.1, 0.1, eta, {})  # nothing seen yet: creep forward
+    assert nu[0] == pytest.approx(m.executor.approach_speed_mps)
+    ex.step(50.2, 0.1, eta, {"front": Est(d=5.1, a=0.0)})
+    assert ex.state == "follow"
+
+
+def test_early_approach_when_structure_is_closer_than_planned():
+    m = _circle_mission()
+    ex = CoverageExecutor(m)
+    loop = m.plan.loops[0]
+    eta = np.array([loop.start[0] - 3.0, loop.start[1], 10.0, loop.start_heading_rad])
+    ex.step(50.0, 0.1, eta, {"front": Est(d=4.0)})
+    assert ex.state == "approach"
+
+
+def test_timeouts():
+    m = _circle_mission(loop_timeout_s=10.0)
+    ex = CoverageExecutor(m)
+    _start_following(ex)
+    loop = m.plan.loops[0]
+    eta = np.array([loop.start[0], loop.start[1], 10.0, loop.start_heading_rad])
+    ex.step(120.0, 0.1, eta, {"front": Est(), "right": Est(detected=False)})
+    assert ex.state == "surface" and ex.completed_loops == 0
+    assert ("loop_timeout", {"loop": 0, "lap": 0}) in ex.events
+    ex2 = CoverageExecutor(replace(m, executor=replace(m.executor, mission_timeout_s=5.0)))
+    ex2.step(6.0, 0.1, eta, {})
+    assert ex2.state == "aborted" and ex2.reason == "mission_timeout"
+
+
+def test_transect_dive_then_length():
+    m = Mission(
+        type="transect",
+        origin=np.zeros(3),
+        transect=TransectConfig(start_ne_m=(0.0, 0.0), start_depth_m=5.0, length_m=10.0),
+    )
+    ex = TransectExecutor(m)
+    nu = ex.step(0.0, 0.1, np.array([0.0, 0.0, 0.0, 0.0]), {})
+    assert nu[2] > 0  # dives
+    ex.step(1.0, 0.1, np.array([0.0, 0.0, 5.0, 0.0]), {})
+    assert ex.state == "follow"
+    for k in range(120):
+        ex.step(2.0 + k, 0.1, np.array([0.1 * k, 0.0, 5.0, 0.0]), {"bottom": Est(d=2.0)})
+    assert ex.completed_loops == 1 and ex.state in ("surface", "done")

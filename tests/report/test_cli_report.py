@@ -1,0 +1,123 @@
+"""`auvcover report` through the CLI: outputs, --json, gates, formats and every bad input."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from mcap.writer import Writer
+from typer.testing import CliRunner
+
+from auvcover.cli import app
+
+runner = CliRunner()
+
+
+def _run(*args):
+    return runner.invoke(app, ["report", *map(str, args)])
+
+
+def test_report_json_and_passing_gate(circle_mcap, tmp_path):
+    out = tmp_path / "rep"
+    res = _run(circle_mcap, "-o", out, "--json", "--fail-if", "true_distance_error_m.max>1.5")
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.stdout)
+    for key in (
+        "true_distance_error_m",
+        "distance_error_m",
+        "slope_deg",
+        "coverage_fraction",
+        "per_loop",
+        "overhead_survey",
+    ):
+        assert key in doc
+    for stat in ("mean", "rms", "std", "p95", "max"):
+        assert isinstance(doc["true_distance_error_m"][stat], float)
+    # synthetic noise N(0, 0.2²): RMS close to 0.2
+    assert doc["true_distance_error_m"]["rms"] == pytest.approx(0.2, abs=0.03)
+    assert doc["coverage_fraction"] == pytest.approx(1.0, abs=0.02)
+    assert doc["mission"]["world_mesh"] == "embedded in the log"
+    assert json.loads((out / "report.json").read_text()) == doc
+    for name in ("distance_slope", "top_view", "view_3d", "error_histograms", "coverage_map"):
+        assert (out / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (out / "report.html").stat().st_size > 10_000
+
+
+def test_failing_gate_exits_1_naming_it(circle_mcap, tmp_path):
+    res = _run(
+        circle_mcap,
+        "-o",
+        tmp_path / "rep",
+        "--format",
+        "svg",
+        "--fail-if",
+        "true_distance_error_m.max>0.1",
+        "--fail-if",
+        "coverage_fraction<0.5",
+    )
+    assert res.exit_code == 1
+    assert "FAILED: true_distance_error_m.max>0.1" in res.stderr
+    assert "passed: coverage_fraction<0.5" in res.stderr
+    assert (tmp_path / "rep" / "top_view.svg").read_text().lstrip().startswith("<?xml")
+
+
+def test_pdf_figures(circle_mcap, tmp_path):
+    res = _run(circle_mcap, "-o", tmp_path / "rep", "--format", "pdf", "--quiet")
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "rep" / "distance_slope.pdf").read_bytes()[:5] == b"%PDF-"
+    assert "data:image/png;base64," in (tmp_path / "rep" / "report.html").read_text()
+
+
+def _assert_bad_input(res, fragment):
+    assert res.exit_code == 2, res.output
+    assert fragment in res.stderr
+    assert "Traceback" not in res.output
+    assert len(res.stderr.strip().splitlines()) == 1
+
+
+def test_unknown_gate_key_exit_2(circle_mcap, tmp_path):
+    res = _run(
+        circle_mcap, "-o", tmp_path / "rep", "--quiet", "--fail-if", "true_distance_error.max>1"
+    )
+    _assert_bad_input(res, "unknown key 'true_distance_error.max'")
+
+
+def test_malformed_gate_exit_2_before_reading(tmp_path):
+    res = _run(tmp_path / "missing.mcap", "-o", tmp_path / "rep", "--fail-if", "rms")
+    _assert_bad_input(res, "expected KEY OP VALUE")
+
+
+def test_missing_log(tmp_path):
+    _assert_bad_input(_run(tmp_path / "missing.mcap", "-o", tmp_path / "rep"), "not found")
+
+
+def test_not_an_mcap(tmp_path):
+    p = tmp_path / "log.mcap"
+    p.write_text("hello\n")
+    _assert_bad_input(_run(p, "-o", tmp_path / "rep"), "not an MCAP")
+
+
+def test_truncated_log(circle_mcap, tmp_path):
+    p = tmp_path / "cut.mcap"
+    data = circle_mcap.read_bytes()
+    p.write_bytes(data[: len(data) // 2])
+    _assert_bad_input(_run(p, "-o", tmp_path / "rep"), "truncated")
+
+
+def test_foreign_mcap(tmp_path):
+    p = tmp_path / "other.mcap"
+    with open(p, "wb") as f:
+        w = Writer(f)
+        w.start(profile="", library="someone else")
+        sid = w.register_schema("x", "jsonschema", b"{}")
+        cid = w.register_channel("/chatter", "json", sid)
+        w.add_message(cid, log_time=0, data=b"{}", publish_time=0)
+        w.finish()
+    _assert_bad_input(_run(p, "-o", tmp_path / "rep"), "not an auvcover log")
+
+
+def test_bad_format_and_output(circle_mcap, tmp_path):
+    _assert_bad_input(
+        _run(circle_mcap, "-o", tmp_path / "rep", "--format", "gif"), "unknown figure format"
+    )
+    _assert_bad_input(_run(circle_mcap, "-o", tmp_path / "no" / "such" / "dir"), "does not exist")

@@ -1,0 +1,199 @@
+"""CLI: `auvcover plan` on every embedded mission's source, --json, bad input (issue 2)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from auvcover.cli import app
+from auvcover.mission.schema import load_mission
+
+REPO = Path(__file__).resolve().parents[1]
+# coverage missions carry a plan; transect missions (vertical following) are planned by hand
+MISSIONS = [
+    p for p in sorted((REPO / "missions").glob("*.yaml")) if load_mission(p).type == "coverage"
+]
+
+
+def _args_for(mission: Path) -> list[str]:
+    m = load_mission(mission)
+    p = m.plan.params
+    args = [m.world_path(), "--offset-m", str(p.offset_m), "--file-frame", m.world.file_frame]
+    args += ["--levels-m", ",".join(str(v) for v in m.plan.levels_m)]
+    return args
+
+
+def test_missions_exist():
+    assert {p.name for p in MISSIONS} >= {"seamount.yaml", "pool.yaml"}
+
+
+@pytest.mark.parametrize("mission", MISSIONS, ids=[p.stem for p in MISSIONS])
+def test_plan_every_mission_source(mission, tmp_path):
+    out = tmp_path / "m.yaml"
+    res = CliRunner().invoke(
+        app,
+        [
+            "plan",
+            *_args_for(mission),
+            "-o",
+            str(out),
+            "--json",
+            "--quiet",
+            "--plot",
+            str(tmp_path / "p.png"),
+            "--geojson",
+            str(tmp_path / "p.geojson"),
+        ],
+    )
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.stdout)
+    ref = load_mission(mission).plan
+    assert doc["levels_m"] == pytest.approx(list(ref.levels_m))
+    assert len(doc["loops"]) == len(ref.loops)
+    for lp, r in zip(doc["loops"], ref.loops, strict=True):
+        assert lp["closed"] == r.closed
+        assert lp["length_m"] == pytest.approx(r.length_m, abs=0.05)
+    for key in ("delta_lambda_m", "dropped", "transits", "total_path_m", "estimated_duration_s"):
+        assert key in doc
+    assert doc["mission"] == str(out)
+    back = load_mission(out)
+    assert len(back.plan.loops) == len(ref.loops)
+    assert (tmp_path / "p.png").stat().st_size > 10_000
+    gj = json.loads((tmp_path / "p.geojson").read_text())
+    assert gj["type"] == "FeatureCollection" and len(gj["features"]) >= 4
+
+
+def test_world_source_relative_to_mission(tmp_path):
+    sub = tmp_path / "out"
+    sub.mkdir()
+    res = CliRunner().invoke(
+        app,
+        [
+            "plan",
+            str(REPO / "bathymetry" / "seamount.xyz"),
+            "--levels-m",
+            "33",
+            "-o",
+            str(sub / "m.yaml"),
+            "--quiet",
+        ],
+    )
+    assert res.exit_code == 0, res.output
+    m = load_mission(sub / "m.yaml")
+    assert not Path(m.world.source).is_absolute()
+    assert Path(m.world_path()) == (REPO / "bathymetry" / "seamount.xyz").resolve()
+
+
+@pytest.mark.parametrize(
+    ("flags", "needle"),
+    [
+        (["--offset-m", "0"], "--offset-m"),
+        (["--aperture-deg", "180"], "--aperture-deg"),
+        (["--aperture-deg", "0"], "--aperture-deg"),
+        (["--overlap", "1"], "--overlap"),
+        (["--levels-m", "45,50"], "--levels-m"),
+        (["--levels-m", "3x"], "--levels-m"),
+        (["--launch-n-m", "3"], "--launch-n-m"),
+    ],
+)
+def test_bad_flags_exit_2_without_output(flags, needle, tmp_path):
+    out = tmp_path / "m.yaml"
+    res = CliRunner().invoke(
+        app, ["plan", str(REPO / "bathymetry" / "seamount.xyz"), *flags, "-o", str(out)]
+    )
+    assert res.exit_code == 2
+    assert needle in res.output and "Traceback" not in res.output
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("flag", ["-o", "--plot", "--geojson"])
+def test_output_in_missing_folder_exit_2_nothing_written(flag, tmp_path):
+    missing = tmp_path / "nope" / "x.out"
+    out = tmp_path / "m.yaml"
+    args = ["plan", str(REPO / "bathymetry" / "seamount.xyz"), "--levels-m", "33", "-o", str(out)]
+    if flag == "-o":
+        args[-1] = str(missing)
+    else:
+        args += [flag, str(missing)]
+    res = CliRunner().invoke(app, args)
+    assert res.exit_code == 2
+    assert "does not exist" in res.output
+    assert not missing.exists() and not out.exists()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_levels_partly_outside_are_reported(tmp_path):
+    res = CliRunner().invoke(
+        app,
+        [
+            "plan",
+            str(REPO / "bathymetry" / "seamount.xyz"),
+            "--levels-m",
+            "33,50",
+            "-o",
+            str(tmp_path / "m.yaml"),
+            "--json",
+            "--quiet",
+        ],
+    )
+    assert res.exit_code == 0
+    doc = json.loads(res.stdout)
+    assert doc["levels_m"] == [33.0]
+    assert any("50" in d for d in doc["dropped"])
+
+
+@pytest.mark.skipif(shutil.which("ogrinfo") is None, reason="ogrinfo (gdal-bin) not installed")
+def test_geojson_opens_in_ogrinfo(tmp_path):
+    gj = tmp_path / "p.geojson"
+    res = CliRunner().invoke(
+        app,
+        [
+            "plan",
+            str(REPO / "bathymetry" / "seamount.xyz"),
+            "--levels-m",
+            "33,31",
+            "-o",
+            str(tmp_path / "m.yaml"),
+            "--geojson",
+            str(gj),
+            "--quiet",
+        ],
+    )
+    assert res.exit_code == 0
+    info = subprocess.run(
+        ["ogrinfo", "-so", "-al", str(gj)], capture_output=True, text=True, check=True
+    )
+    assert "Feature Count: 8" in info.stdout
+    assert "32631" in info.stdout or "UTM zone 31N" in info.stdout
+
+
+def test_console_script_json_stdout_only(tmp_path):
+    exe = Path(sys.executable).parent / "auvcover"
+    out = subprocess.run(
+        [
+            str(exe),
+            "plan",
+            str(REPO / "bathymetry" / "pool.obj"),
+            "--file-frame",
+            "ned",
+            "--offset-m",
+            "1.5",
+            "--levels-m",
+            "4",
+            "-o",
+            str(tmp_path / "p.yaml"),
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert out.returncode == 0, out.stderr
+    doc = json.loads(out.stdout)
+    assert len(doc["loops"]) == 1 and doc["loops"][0]["closed"] is True
+    assert "auvcover plan" in out.stderr  # the table goes to stderr
