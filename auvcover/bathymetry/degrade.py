@@ -4,7 +4,7 @@ low-resolution, possibly wrong map; the follower reacts to the real structure)."
 from __future__ import annotations
 
 import numpy as np
-import trimesh
+from .._lazy import trimesh
 from scipy.ndimage import uniform_filter
 
 from ..sim.config import PriorConfig

@@ -15,7 +15,7 @@ from __future__ import annotations
 import logging
 
 import numpy as np
-import trimesh
+from .._lazy import trimesh
 
 from ..errors import BathymetryError
 from .config import TOLERANCES, BathymetryTolerances

@@ -25,7 +25,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-import trimesh
+from .._lazy import trimesh
 
 from ..errors import BathymetryError, MissingExtraError
 from .config import TOLERANCES, BathymetryTolerances

@@ -18,7 +18,7 @@ numbers. ``scripts/generate_bathymetry.py`` writes them to ``bathymetry/``.
 from __future__ import annotations
 
 import numpy as np
-import trimesh
+from .._lazy import trimesh
 from scipy.ndimage import gaussian_filter
 
 __all__ = [

@@ -179,7 +179,8 @@ def load_mission(path: str | os.PathLike[str]) -> Mission:
     except OSError as exc:
         raise MissionError(f"cannot read: {exc.strerror}", where=str(p)) from None
     try:
-        data = yaml.safe_load(text)
+        # libyaml's loader is ~6× faster on plans with long polylines
+        data = yaml.load(text, Loader=_Loader)  # noqa: S506 - a safe loader
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"{p}:{mark.line + 1}" if mark is not None else str(p)
@@ -204,7 +205,10 @@ def mission_to_mapping(m: Mission) -> dict[str, Any]:
     return out
 
 
-class _Dumper(yaml.SafeDumper):
+_Loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+class _Dumper(getattr(yaml, "CSafeDumper", yaml.SafeDumper)):  # type: ignore[misc]
     pass
 
 

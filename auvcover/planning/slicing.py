@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import contourpy
 import numpy as np
 import shapely
-import trimesh
+from .._lazy import trimesh
 from shapely.geometry import MultiLineString, Polygon, box
 from shapely.geometry.base import BaseGeometry
 

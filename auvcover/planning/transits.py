@@ -25,7 +25,7 @@ from collections.abc import Callable
 
 import numpy as np
 import shapely
-import trimesh
+from .._lazy import trimesh
 from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
