@@ -1,3 +1,5 @@
+# l'Amarrador-like seamount, the paper's two loops (Omega 5 m, 33 and 31 m); made by
+# scripts/make_missions.sh, then sonar.mount_z_m set to 0.0 (mid-height; see the script).
 schema: auvcover/mission/1
 name: seamount
 type: coverage
@@ -64,7 +66,7 @@ sonar:
   outlier_prob: 0.01
   dropout_prob: 0.02
   mount_x_m: 0.5
-  mount_z_m: -0.3
+  mount_z_m: 0.0
 mapping:
   resolution_m: 0.2
   prob_hit: 0.7
@@ -134,7 +136,7 @@ executor:
   surface_depth_m: 0.3
   log_rate_hz: 5.0
   map_cloud_period_s: 1.0
-  back_off_s: 3.0
+  back_off_s: 1.0
 plan:
   params:
     offset_m: 5.0

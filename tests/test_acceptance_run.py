@@ -1,5 +1,6 @@
 """Acceptance of issue 4 (profile following and mission execution), measured on the built-in
-worlds and the shared CIRS pool. Heavy: about 1.5 minutes on the 2-core machine."""
+worlds and the shared CIRS pool. Heavy: about 1 minute on the 2-core machine (the five seamount
+seeds take ~40 s)."""
 
 from __future__ import annotations
 
@@ -34,11 +35,6 @@ def test_seamount_loops_and_safety(seamount_runs):
         assert res.collisions == 0, res
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="measured RMS 0.6 m / max 3.4 m: the ESE gully is narrower than 2Ω at 33 m and the "
-    "turn90/recovery manoeuvres there leave the true distance out of bounds (follow-only RMS 0.4 m)",
-)
 def test_seamount_true_distance_bounds(seamount_runs):
     for res in seamount_runs:
         assert res.rms_true_error_m <= 0.5, res
@@ -88,7 +84,9 @@ def test_determinism_full_mission(repo, tmp_path):
 
 
 @pytest.mark.xfail(
-    strict=True, reason="CIRS pool at 4 m, δh 1.5 m: collisions with the V-bottom ramps; see report"
+    strict=True,
+    reason="CIRS pool at 4 m, δh 1.5 m: collisions with the V-bottom ramps and the tank walls "
+    "(mount_z_m +0.3 and no GPS in the tank still give ~26 contacts and no closed lap); see report",
 )
 def test_cirs_pool_two_laps(cirs_tank_obj, tmp_path):
     from auvcover.planning import PlanParams

@@ -70,6 +70,10 @@ class VerticalConfig:
     mux_hysteresis_m: float = field(
         0.3, doc="nearest rule: another region takes over only when closer by this much", ge=0.0
     )
+    handover_m: float = field(
+        1.0,
+        doc="nearest rule: the region the active behaviour moves towards (bottom → cliff ahead, cliff → ceiling above, ceiling → cliff ahead) takes over as soon as it detects a profile closer than δv plus this, whatever its fit's slope (a step no taller than δv shows its top in the cliff region and fits steep; a ceiling's corner with the wall fits steep)",
+    )
 
 
 @dataclass(frozen=True)

@@ -49,9 +49,12 @@ from .horizontal import EstimateLike
 from .pi import PI, wrap_angle
 from .setpoint import Setpoint
 
-__all__ = ["VerticalFollower", "REGIONS", "select_behaviour"]
+__all__ = ["VerticalFollower", "REGIONS", "ADVANCES_INTO", "select_behaviour"]
 
 REGIONS = ("bottom", "cliff", "ceiling")
+#: the region each behaviour moves towards: bottom and search advance into a cliff, the cliff
+#: climb rises into a ceiling, ceiling following (turned 180°) advances into a cliff
+ADVANCES_INTO = {"search": "cliff", "bottom": "cliff", "cliff": "ceiling", "ceiling": "cliff"}
 #: tie-break order when detection onsets and newest cells are equal
 _PRIORITY = {"cliff": 0, "ceiling": 1, "bottom": 2}
 
@@ -63,6 +66,7 @@ def select_behaviour(
     max_slope: float = math.inf,
     current: str = "search",
     hysteresis_m: float = 0.0,
+    ahead_m: float = -math.inf,
 ) -> str:
     """The multiplexer: ``"search"`` when no region detects, else the winning region's name.
 
@@ -74,13 +78,25 @@ def select_behaviour(
     max_slope : regions with ``|a|`` above this are no candidates (``tan(lost_slope_deg)``).
     current, hysteresis_m : ``"nearest"`` rule: the current behaviour keeps control unless
         another candidate is closer by more than ``hysteresis_m`` [m].
+    ahead_m : ``"nearest"`` rule: the region the current behaviour advances into
+        (:data:`ADVANCES_INTO`) wins as soon as it detects a profile closer than this [m],
+        whatever its slope (δv + ``handover_m``); otherwise the current behaviour keeps
+        control while its own profile is closer than this (a cliff even with a steep fit).
     """
     if rule == "nearest":
         cands = {
             n: float(e.d)
             for n in REGIONS
-            if (e := estimates.get(n)) is not None and e.detected and abs(e.a) <= max_slope
+            if (e := estimates.get(n)) is not None
+            and e.detected
+            and (abs(e.a) <= max_slope or (n == current == "cliff"))
         }
+        nxt = ADVANCES_INTO.get(current)
+        ahead = estimates.get(nxt) if nxt is not None else None
+        if ahead is not None and ahead.detected and float(ahead.d) < ahead_m:
+            return nxt
+        if cands.get(current, math.inf) < ahead_m:
+            return current  # still close to its own profile: no reason to hand over
         if not cands:
             return "search"
         best = min(cands, key=lambda n: (cands[n], _PRIORITY[n]))
@@ -189,6 +205,7 @@ class VerticalFollower:
             self._max_slope,
             self.active,
             self.cfg.mux_hysteresis_m,
+            self.offset_m + self.cfg.handover_m,
         )
         if (chosen == "ceiling") != self.flipped:
             self.flipped = chosen == "ceiling"
@@ -218,6 +235,11 @@ class VerticalFollower:
             return Setpoint(v_adv, 0.0, w, r, "search")
         est = estimates[chosen]
         a = float(est.a)
+        steep = abs(a) > self._max_slope
+        if steep:
+            # engaged by the hand-over with a steep fit (a step's top seen edge-on by the
+            # cliff region, a corner in the ceiling region): move square to the region
+            a = 0.0
         err = float(est.d) - self.offset_m
         self.error_m = -err  # δv − d̂, like e_hf
         self.slope = math.atan(a)
@@ -226,5 +248,10 @@ class VerticalFollower:
         if chosen == "bottom":
             return Setpoint(adv, 0.0, adv * a + self.z_pi.update(err, dt), r, "bottom")
         if chosen == "cliff":
-            return Setpoint(-adv * a + self.x_pi.update(err, dt), 0.0, -adv, r, "cliff")
+            u = self.x_pi.update(err, dt)
+            if steep:
+                # the fit mixes the face with the step's top and d̂ reads long: climb, back
+                # away if too close, but do not advance on it
+                u = min(u, 0.0)
+            return Setpoint(-adv * a + u, 0.0, -adv, r, "cliff")
         return Setpoint(adv, 0.0, adv * a - self.z_pi.update(err, dt), r, "ceiling")

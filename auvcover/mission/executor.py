@@ -11,10 +11,16 @@ Coverage missions (``type: coverage``), states and rules:
     legs longer than ``executor.transit_face_distance_m`` the vehicle faces its direction of
     travel; within that distance of the loop's start point it turns to the loop's
     ``start_heading`` (facing the structure). On that last leg, as soon as the front region
-    detects a profile closer than δh + ``executor.approach_engage_margin_m``, the transit
-    ends and ``approach`` begins: the start point was planned on the prior and is reached
-    by dead reckoning, the real structure is what counts. The local map is reset at the start of each
-    transit: cells of the previous level would only mislead the regions.
+    detects a profile closer than δh + ``executor.approach_engage_margin_m`` while the depth
+    is within ``executor.approach_depth_tolerance_m`` of the loop's (or closer than δh at
+    any depth), the transit ends and ``approach`` begins: the start point was planned on
+    the prior and is reached by dead reckoning, the real structure is what counts. Cells
+    mapped higher up a flank read farther than the flank is at the loop's depth, which is
+    why a far-ish profile counts only once at depth. The approach hovers until the depth is
+    within that tolerance, then starts with a cleared local map and hovers for
+    ``executor.approach_wait_sweeps`` sonar sweeps before creeping.
+    The local map is also reset at the start of each transit: cells of the previous level
+    would only mislead the regions.
 ``approach``
     At the start point and depth: while the front region detects nothing, creep forward at
     ``executor.approach_speed_mps`` holding the start heading; once it detects a profile, the
@@ -47,8 +53,9 @@ Coverage missions (``type: coverage``), states and rules:
 ``surface``
     After the last loop, rise vertically at transit speed holding the heading until the
     estimated depth is shallower than ``executor.surface_depth_m``, then ``done``. While a
-    ``ceiling`` region detects something above (vertical missions), move forward out from
-    under it first.
+    ``ceiling`` region detects something above (vertical missions), move horizontally back
+    towards the transect's start point first (the way in, which was free; moving forward
+    could be into the wall the overhang hangs from).
 
 Transect missions (``type: transect``, vertical following, the paper's C-object run):
 ``dive`` vertically from the surface above ``transect.start_ne_m`` to ``start_depth_m``
@@ -148,6 +155,12 @@ class Executor(ABC):
         self._r_max = math.radians(dc.heading_rate_max_degps)
         self.depth_hold = DepthHold(dc, mission.vehicle.max_heave_mps)
         self._speed = mission.vehicle.transit_speed_mps
+        #: horizontal point (north, east) [m] to move towards when surfacing under an overhang
+        self._way_out: tuple[float, float] | None = None
+        son = mission.sonar
+        #: time for the sonar to cover its sector once [s]
+        self._sweep_s = son.sector_period_s if son.model == "scanning" else son.multibeam_period_s
+        self._t_blind = -math.inf
 
     @property
     def finished(self) -> bool:
@@ -178,9 +191,20 @@ class Executor(ABC):
         self.behaviour = "surface"
         r = heading_rate(self._surface_heading, float(eta[3]), self._heading_kp, self._r_max)
         ceiling = (est or {}).get("ceiling", UNDETECTED)
-        if ceiling.detected:
-            # under an overhang (vertical missions map what is above): move out first
-            return self._merge(Setpoint(self._speed, 0.0, 0.0, r, "surface"))
+        if ceiling.detected and self._way_out is not None:
+            # under an overhang (vertical missions map what is above): move out first, back
+            # towards the transect's start (the way in, known to be free), not forward (which
+            # may be into the wall the overhang hangs from)
+            sp = goto_setpoint(
+                (float(eta[0]), float(eta[1]), float(eta[2]), float(eta[3])),
+                (float(self._way_out[0]), float(self._way_out[1]), float(eta[2])),
+                self._speed,
+                self._surface_heading,
+                self._heading_kp,
+                self._r_max,
+                self.cfg.waypoint_slow_radius_m,
+            )
+            return self._merge(sp)
         w = -self._speed
         if float(eta[2]) < self.cfg.surface_depth_m:
             self._set_state("done", 0.0)
@@ -265,13 +289,17 @@ class CoverageExecutor(Executor):
             last_leg
             and front.detected
             and float(front.d) < self.follower.offset_m + self.cfg.approach_engage_margin_m
+            and (
+                abs(float(eta[2]) - loop.depth_m) <= self.cfg.approach_depth_tolerance_m
+                or float(front.d) < self.follower.offset_m
+            )
             and math.hypot(target[0] - eta[0], target[1] - eta[1])
             <= self.cfg.transit_face_distance_m
         ):
             # the real structure is already at about δh: the start point (planned on the
             # prior, reached by dead reckoning) does not matter any more
             self._begin_approach(t)
-            return self._approach(t, dt, eta, est)
+            return self._approach(t, dt, eta, {})
         if np.linalg.norm(target - pos) <= self.cfg.waypoint_tolerance_m:
             if self._wp_i + 1 < len(self._wp):
                 self._wp_i += 1
@@ -302,6 +330,10 @@ class CoverageExecutor(Executor):
         self._set_state("approach", t, loop=self.loop_index)
         self.behaviour = "approach"
         self._t_phase = t
+        # the cells mapped during the descent lie at other depths (a flank is farther up
+        # the slope): start the loop's map afresh and give the sonar time to refill it
+        self.reset_map = True
+        self._t_blind = t + self.cfg.approach_wait_sweeps * self._sweep_s
         self.follower.reset()
         self.depth_hold.reset()
 
@@ -315,10 +347,19 @@ class CoverageExecutor(Executor):
         w = self.depth_hold.step(loop.depth_m, float(eta[2]), dt)
         front = est.get("front", UNDETECTED)
         self.offset_m = self.follower.offset_m
+        if abs(float(eta[2]) - loop.depth_m) > self.cfg.approach_depth_tolerance_m:
+            # still changing depth (the transit ended early): hover until at depth, keeping
+            # the map empty, since cells mapped at other depths misplace the profile
+            r = heading_rate(loop.start_heading_rad, float(eta[3]), self._heading_kp, self._r_max)
+            self.reset_map = True
+            self._t_blind = t + self.cfg.approach_wait_sweeps * self._sweep_s
+            self.d_est_m = self.e_hf_m = self.slope_rad = _NAN
+            return self._merge(Setpoint(0.0, 0.0, w, r, "approach"))
         if not front.detected:
             r = heading_rate(loop.start_heading_rad, float(eta[3]), self._heading_kp, self._r_max)
             self.d_est_m = self.e_hf_m = self.slope_rad = _NAN
-            return self._merge(Setpoint(self.cfg.approach_speed_mps, 0.0, w, r, "approach"))
+            u = self.cfg.approach_speed_mps if t >= self._t_blind else 0.0
+            return self._merge(Setpoint(u, 0.0, w, r, "approach"))
         u, r, ok = self.follower.regulate(front, dt)
         self.d_est_m = float(front.d)
         self.e_hf_m = self.follower.e_hf
@@ -465,6 +506,7 @@ class TransectExecutor(Executor):
             vc, mission.control.depth, self.heading_rad, mission.vehicle.max_heave_mps
         )
         self._start = np.array([tr.start_ne_m[0], tr.start_ne_m[1], tr.start_depth_m])
+        self._way_out = (float(tr.start_ne_m[0]), float(tr.start_ne_m[1]))
         self.events.append(("transit_start", {"loop": 0, "waypoints": 1}))
 
     def _step(self, t: float, dt: float, eta: np.ndarray, estimates: dict[str, Any]) -> np.ndarray:

@@ -59,10 +59,24 @@ class ExecutorConfig:
         10.0, doc="on transit legs longer than this the vehicle faces its direction of travel", gt=0.0
     )
     waypoint_slow_radius_m: float = field(2.0, doc="transit speed ramps down within this distance of a waypoint", gt=0.0)
+    approach_depth_tolerance_m: float = field(
+        0.5,
+        doc="a front profile ends the transit early only once the depth is within this of the loop's depth (the map cells of the descent belong to other depths)",
+        gt=0.0,
+    )
+    approach_wait_sweeps: float = field(
+        1.0,
+        doc="at the start of an approach the local map is cleared; the vehicle hovers for this many sonar sweeps (sector or ping periods) before creeping forward blind",
+        ge=0.0,
+    )
     surface_depth_m: float = field(0.3, doc="the vehicle has surfaced above this depth", gt=0.0)
     log_rate_hz: float = field(5.0, doc="rate of the telemetry channels (poses, errors, state)", gt=0.0)
     map_cloud_period_s: float = field(1.0, doc="time between occupied-cell point clouds in the log", gt=0.0)
-    back_off_s: float = field(3.0, doc="after a near-miss the vehicle backs away from the structure for this long", gt=0.0)
+    back_off_s: float = field(
+        1.0,
+        doc="after a near-miss the vehicle backs away from the structure for this long, at transit speed (1 s at 0.5 m/s restores a 0.5 m margin from just under it without throwing the follower 1.5 m off its offset)",
+        gt=0.0,
+    )
 
 
 @dataclass(frozen=True)

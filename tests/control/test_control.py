@@ -212,19 +212,46 @@ def test_vertical_bottom_cliff_signs():
     v = _vert()
     sp = v.step({"bottom": Est(d=2.5, a=0.0, t_newest=1.0)}, 0.0, 10.0, 0.1, 1.0)
     assert v.behaviour == "bottom" and sp.w > 0 and sp.u > 0  # too high → descend, advance
-    # equally near: the engaged behaviour keeps control (hysteresis)
-    v.step({"bottom": Est(d=2.0), "cliff": Est(d=2.1, t_newest=1.1)}, 0.0, 10.0, 0.1, 1.1)
+    # a cliff beyond δv + handover_m (3 m), about as near as the bottom: hysteresis keeps bottom
+    v.step({"bottom": Est(d=3.1), "cliff": Est(d=3.2, t_newest=1.1)}, 0.0, 10.0, 0.1, 1.1)
     assert v.behaviour == "bottom"
+    # within 3 m the cliff ahead takes over although the bottom is nearer (hand-over)
+    v.step({"bottom": Est(d=2.0), "cliff": Est(d=2.9, t_newest=1.1)}, 0.0, 10.0, 0.1, 1.1)
+    assert v.behaviour == "cliff"
     sp = v.step(
         {"bottom": Est(d=2.0), "cliff": Est(d=1.6, a=0.0, t_newest=1.1)}, 0.0, 10.0, 0.1, 1.1
     )
-    assert v.behaviour == "cliff" and sp.w < 0  # the nearer cliff takes over: climb
+    assert v.behaviour == "cliff" and sp.w < 0  # climb
     assert sp.u < 0  # 1.6 m < δv: also backs off
     sp = v.step({"cliff": Est(d=2.0, a=0.0)}, 0.0, 10.0, 0.1, 1.2)
     assert abs(sp.u) < 0.01 and sp.w == pytest.approx(-0.3)  # on distance: climbs at V
-    # a steep fit is the profile's end seen edge-on: not a candidate
-    v.step({"cliff": Est(d=2.0, a=3.0)}, 0.0, 10.0, 0.1, 1.3)
-    assert v.behaviour == "search"
+    # engaged, a steep fit (a step's top edge-on) keeps the cliff: climb, never advance
+    sp = v.step({"bottom": Est(d=1.9), "cliff": Est(d=2.8, a=3.0)}, 0.0, 10.0, 0.1, 1.3)
+    assert v.behaviour == "cliff" and sp.u == pytest.approx(0.0) and sp.w < -0.05
+    # not engaged and beyond the hand-over distance, a steep fit is no candidate
+    v2 = _vert()
+    v2.step({"cliff": Est(d=3.5, a=3.0)}, 0.0, 10.0, 0.1, 0.0)
+    assert v2.behaviour == "search"
+
+
+def test_cliff_hands_over_to_the_ceiling_it_climbs_into():
+    v = _vert()
+    v.step({"cliff": Est(d=2.0)}, 0.0, 10.0, 0.1, 0.0)
+    assert v.behaviour == "cliff"
+    # the ceiling is farther than the cliff but within δv + 1 m: the climb hands over
+    sp = v.step({"cliff": Est(d=2.0), "ceiling": Est(d=2.8)}, 0.0, 10.0, 0.1, 0.1)
+    assert v.behaviour == "turn180" and v.flipped
+    assert abs(sp.r) == pytest.approx(math.radians(15.0)) and sp.u == 0.0  # stop and turn
+    assert (
+        select_behaviour(
+            {"cliff": Est(d=2.0), "ceiling": Est(d=3.5)},
+            {},
+            "nearest",
+            current="cliff",
+            ahead_m=3.0,
+        )
+        == "cliff"
+    )
 
 
 def test_ceiling_turn_engages_and_reverts():

@@ -111,9 +111,13 @@ def test_transit_then_approach_then_follow():
     eta = np.array([loop.start[0], loop.start[1], 10.0, loop.start_heading_rad])
     ex.step(50.0, 0.1, eta, {})
     assert ex.state == "approach"
-    nu = ex.step(50.1, 0.1, eta, {})  # nothing seen yet: creep forward
+    assert ex.reset_map  # the approach starts from an empty map
+    nu = ex.step(50.1, 0.1, eta, {})  # nothing seen yet: hover for one sweep
+    assert nu[0] == pytest.approx(0.0)
+    wait = m.executor.approach_wait_sweeps * m.sonar.sector_period_s
+    nu = ex.step(50.0 + wait + 0.1, 0.1, eta, {})  # …then creep forward
     assert nu[0] == pytest.approx(m.executor.approach_speed_mps)
-    ex.step(50.2, 0.1, eta, {"front": Est(d=5.1, a=0.0)})
+    ex.step(50.0 + wait + 0.2, 0.1, eta, {"front": Est(d=5.1, a=0.0)})
     assert ex.state == "follow"
 
 
@@ -124,6 +128,21 @@ def test_early_approach_when_structure_is_closer_than_planned():
     eta = np.array([loop.start[0] - 3.0, loop.start[1], 10.0, loop.start_heading_rad])
     ex.step(50.0, 0.1, eta, {"front": Est(d=4.0)})
     assert ex.state == "approach"
+
+
+def test_early_approach_waits_for_depth():
+    m = _circle_mission()
+    ex = CoverageExecutor(m)
+    loop = m.plan.loops[0]
+    high = np.array([loop.start[0] - 3.0, loop.start[1], 7.0, loop.start_heading_rad])
+    # 3 m above the loop, a profile at δh + 0.5 m does not end the transit (cells up the slope)
+    ex.step(50.0, 0.1, high, {"front": Est(d=m.plan.params.offset_m + 0.5)})
+    assert ex.state == "dive"
+    # one closer than δh does, at any depth; the approach then hovers until at depth
+    nu = ex.step(50.1, 0.1, high, {"front": Est(d=m.plan.params.offset_m - 1.0)})
+    assert ex.state == "approach" and nu[0] == pytest.approx(0.0) and nu[2] > 0.0
+    nu = ex.step(50.2, 0.1, high, {"front": Est(d=m.plan.params.offset_m - 1.0, a=0.0)})
+    assert ex.state == "approach" and nu[0] == pytest.approx(0.0) and ex.reset_map
 
 
 def test_timeouts():
