@@ -1,6 +1,8 @@
 """Benchmark of the perception stack (issue 3): vehicle + navigation + scanning sonar +
 OctoMap local map + profile estimation, at the default rates, on the built-in seamount.
 
+As in the runner, the sonar fires the beams of the steps since the last estimate in one
+call just before each estimate (``Sonar.step_many``: the same beams as step by step).
 The vehicle is driven by a scripted circle-keeper (not the real follower): it faces the
 nearest structure seen by a true horizontal ray fan, keeps 5 m from it with surge and sways
 to starboard at 0.3 m/s, at 35 m depth, so it circles the seamount's flank. Prints the
@@ -71,6 +73,10 @@ def main() -> None:
     steps = round(args.hours * 3600.0 / DT)
     report_every = round(3600.0 / DT)
     detected = 0
+    est_updates = 0
+    next_est = 0.0
+    pending: list = []
+    front_detected = False
     t_wall0 = time.perf_counter()
     print(
         f"{'sim h':>6} {'x real time':>12} "
@@ -95,13 +101,21 @@ def main() -> None:
         true1 = veh.step(nu_ref, DT, t)
         est1 = nav.step(true1, veh.ground_velocity, DT, t + DT)
         c2 = time.perf_counter()
-        batch = sonar.step(t, DT, true0, true1, est0, est1)
-        c3 = time.perf_counter()
-        lmap.insert(batch)
-        c4 = time.perf_counter()
-        out = est.update(lmap, est1, t + DT)
+        # as in the runner: the beams are fired when the map is next read (the estimate)
+        pending.append((t, DT, true0, true1, est0, est1))
+        c3 = c4 = time.perf_counter()
+        if t + DT >= next_est - 1e-9:
+            next_est += ecfg.update_period_s
+            batch = sonar.step_many(pending)
+            pending.clear()
+            c3 = time.perf_counter()
+            lmap.insert(batch)
+            c4 = time.perf_counter()
+            out = est.update(lmap, est1, t + DT)
+            front_detected = out["front"].detected
+            est_updates += 1
         c5 = time.perf_counter()
-        detected += out["front"].detected
+        detected += front_detected
         spent["script"] += c1 - c0
         spent["vehicle+nav"] += c2 - c1
         spent["sonar"] += c3 - c2
@@ -123,6 +137,11 @@ def main() -> None:
     print(
         f"total wall {wall:.1f} s for {steps * DT / 3600:.2f} simulated h "
         f"(x{steps * DT / wall:.0f} including the script); columns are simulated s per wall s"
+    )
+    print(
+        "per simulation step: "
+        + ", ".join(f"{n} {1e6 * spent[n] / steps:.0f} us" for n in names)
+        + f" (dt {DT} s; {lmap.subsectors_inserted} sub-sectors, {est_updates} estimates)"
     )
 
 

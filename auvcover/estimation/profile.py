@@ -299,13 +299,11 @@ class ProfileEstimator:
             sums = (inside @ (q[:, _F1] * q[:, _F2])).tolist()
             # newest time and the span of the independent coordinate, per region
             u = q[:, self._iu].T  # (R, n)
-            ext = np.where(
-                inside[:, :, None], np.stack([np.broadcast_to(times, u.shape), -u, u], 2), -math.inf
-            )
-            for name, srow, (tn, mu0, u1) in zip(
-                self.boxes, sums, ext.max(axis=1).tolist(), strict=True
-            ):
-                out[name] = _estimate_from_sums(name, srow, tn, t, self.cfg.min_points, (-mu0, u1))
+            t_new = np.where(inside, times, -math.inf).max(axis=1).tolist()
+            u_lo = np.where(inside, u, math.inf).min(axis=1).tolist()
+            u_hi = np.where(inside, u, -math.inf).max(axis=1).tolist()
+            for name, srow, tn, u0, u1 in zip(self.boxes, sums, t_new, u_lo, u_hi, strict=True):
+                out[name] = _estimate_from_sums(name, srow, tn, t, self.cfg.min_points, (u0, u1))
         self._t_last = t
         self.last = out
         return out

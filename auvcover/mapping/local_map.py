@@ -8,13 +8,18 @@
   would). A return marks free cells along the beam and an occupied cell at its end; a beam
   without return clears free space up to the maximum range (``insertPointCloud`` with
   ``maxrange``). OctoMap's hit/miss probabilities and clamping filter noise and outliers.
+  The beam geometry is computed in plain floats and OctoMap gets one call per beam (each
+  has its own origin and free length), so a sub-sector costs little more than OctoMap's
+  own ray traversal.
 - **Index.** ``extractPointCloud`` walks the whole tree, far too slow per step. The map
   keeps its own index of candidate cells (every cell a return ever ended in, with the time
-  of its newest return) and caches their occupancy. A cached label is refreshed from the
-  tree (``getLabels``) only when it may have changed: the cell was hit again, or it was
-  occupied and a beam inserted since the last query passed within half a cell diagonal of
-  its centre (a superset of the cells the ray traversal touched), or it was not part of the
-  last query. Queries are therefore exact and cost a few tens of microseconds.
+  of its newest return) and caches their occupancy, each label stamped with the number of
+  beams inserted when it was read. A cached label is read again from the tree
+  (``getLabels``, ~1 µs per cell) only when it may have changed: the cell was hit since, or
+  the tree was swapped, or it is occupied and one of the beams inserted since passed within
+  half a cell diagonal of its centre (a superset of the cells the ray traversal touched; a
+  free label cannot change otherwise, since only a return raises occupancy). Queries of a
+  box and of the whole map are therefore exact and cost tens of microseconds.
 - **Local.** Each time the vehicle has moved ``prune_distance_m``, index entries farther
   than ``local_radius_m`` (and entries known to be free) are dropped. The tree itself is
   bounded in time: every ``window_s`` a fresh tree starts receiving the beams alongside the
@@ -39,17 +44,28 @@ from .config import MappingConfig
 
 __all__ = ["LocalMap"]
 
-_SEG_CAP = 8192  # beams kept for label invalidation before the cache is simply dropped
+#: beams kept for label invalidation; a cached occupied label older than this many beams is
+#: simply asked of the tree again (checking it against more segments would cost more)
+_SEG_KEEP = 128
+#: below this many occupied labels to check, they are read from the tree (~1.3 µs each)
+#: rather than tested against the beams (~60 µs of numpy overhead per test)
+_CHECK_MIN = 64
 
 
 def _near_segments(p: np.ndarray, o: np.ndarray, e: np.ndarray, radius: float) -> np.ndarray:
-    """(m,) bool: points ``p`` (m, 3) within ``radius`` of any segment ``o``→``e`` (s, 3)."""
+    """(m,) bool: points ``p`` (m, 3) within ``radius`` of any segment ``o``→``e`` (s, 3).
+
+    The squared distance is expanded into matrix products, ``|w|² − 2·s·(w·d) + s²·|d|²``
+    with ``w = p − o``, ``d = e − o`` and the clipped projection ``s`` (few, large numpy
+    operations). Pass local coordinates (tens of metres): the rounding error is then
+    ~1e-13 m², far below the slack of the radius.
+    """
     d = e - o
     ll = np.maximum(np.einsum("ij,ij->i", d, d), 1e-18)
-    w = p[:, None, :] - o[None, :, :]
-    s = np.clip(np.einsum("msk,sk->ms", w, d) / ll, 0.0, 1.0)
-    q = w - s[:, :, None] * d[None, :, :]
-    return (np.einsum("msk,msk->ms", q, q) <= radius * radius).any(axis=1)
+    pd = p @ d.T - np.einsum("ij,ij->i", o, d)  # w·d, (m, s)
+    ww = np.einsum("ij,ij->i", p, p)[:, None] - 2.0 * (p @ o.T) + np.einsum("ij,ij->i", o, o)
+    s = np.clip(pd / ll, 0.0, 1.0)
+    return (ww - s * (2.0 * pd - s * ll) <= radius * radius).any(axis=1)
 
 
 class LocalMap:
@@ -68,6 +84,9 @@ class LocalMap:
         self.max_range = float(max_range_m)
         self.res = cfg.resolution_m
         self._sub_rad = math.radians(cfg.subsector_deg) - 1e-9
+        # a beam that passed within half a cell diagonal of a cell centre may have
+        # traversed it (float32 coordinates inside OctoMap: ~1e-5 m at 100 m)
+        self._near_r = self.res * (0.5 * math.sqrt(3.0) + 1e-3)
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -77,11 +96,14 @@ class LocalMap:
         self._next_tree: octomap.OcTree | None = None
         self._phase_t0: float | None = None
         self.tree_swaps = 0
-        self._pend: list[tuple[SonarBatch, int, int]] = []
-        self._pend_n = 0
+        # the pending (incomplete) sub-sector: times, bearings, ranges, estimated poses
+        self._pt: list[float] = []
+        self._pb: list[float] = []
+        self._pr: list[float] = []
+        self._pp: list[list[float]] = []
         self._pend_plane = ""
         self._b0 = self._b_last = self._dir = 0.0
-        self._mount = np.zeros(3)
+        self._mount = (0.0, 0.0, 0.0)
         cap = 1024
         self._n = 0
         # candidate index: cell key (integer triple) → slot in the arrays below
@@ -90,10 +112,15 @@ class LocalMap:
         self._centres = np.empty((cap, 3))
         self._times = np.empty(cap)
         self._occ = np.zeros(cap, dtype=bool)
-        self._qseq = np.full(cap, -1, dtype=np.int64)
-        self._q = 0
-        # beams since the last query, as flat (ox, oy, oz, ex, ey, ez) floats
-        self._seg_buf: list[float] = []
+        #: beam count when the cached label was read from the tree; -1: read it again
+        self._ver = np.full(cap, -1, dtype=np.int64)
+        #: the cached label was read since the cell's last return (prune drops known-free)
+        self._known = np.zeros(cap, dtype=bool)
+        # beam segments (ox, oy, oz, ex, ey, ez) for label invalidation; row 0 is beam
+        # number _seg_base, _seg_len rows are in use
+        self._seg = np.empty((2 * _SEG_KEEP, 6))
+        self._seg_base = 0
+        self._seg_len = 0
         self._pos: tuple[float, float, float] | None = None
         self._prune_pos: tuple[float, float, float] | None = None
         self.beams_inserted = 0
@@ -120,7 +147,8 @@ class LocalMap:
         else:
             self.tree, self._next_tree = self._next_tree, None
             self.tree_swaps += 1
-            self._q += 1  # every cached label is stale: the next query asks the new tree
+            self._ver[: self._n] = -1  # every cached label is stale: ask the new tree
+            self._known[: self._n] = False
 
     # ------------------------------------------------------------------ insertion
     def insert(self, batch: SonarBatch) -> None:
@@ -134,70 +162,78 @@ class LocalMap:
         k = len(batch)
         if k == 0:
             return
-        if self._pend and batch.plane != self._pend_plane:
+        if self._pt and batch.plane != self._pend_plane:
             self.flush()
         self._pend_plane = batch.plane
-        self._mount = batch.mount_m
+        m = batch.mount_m
+        self._mount = (float(m[0]), float(m[1]), float(m[2]))
         sub = self._sub_rad
+        tl = batch.t.tolist()
+        bl = batch.bearing_rad.tolist()
+        rl = batch.range_m.tolist()
+        pl = batch.est_pose.tolist()
         start = 0
-        for i, bi in enumerate(batch.bearing_rad.tolist()):
-            if self._pend_n:
+        for i, bi in enumerate(bl):
+            if self._pt or i > start:
                 step = bi - self._b_last
                 if abs(bi - self._b0) >= sub or step * self._dir < 0.0 or step == 0.0:
-                    if i > start:
-                        self._pend.append((batch, start, i))
+                    self._extend(tl, bl, rl, pl, start, i)
                     self.flush()
                     start = i
-            if self._pend_n == 0:
+            if not self._pt and i == start:
                 self._b0 = bi
                 self._dir = 0.0
             elif self._dir == 0.0:
                 self._dir = 1.0 if bi > self._b_last else -1.0
             self._b_last = bi
-            self._pend_n += 1
-        self._pend.append((batch, start, k))
-        if k > 1 and batch.t[0] == batch.t[-1]:
+        self._extend(tl, bl, rl, pl, start, k)
+        if k > 1 and tl[0] == tl[-1]:
             # a multibeam ping: nothing later belongs to its last sub-sector
             self.flush()
 
+    def _extend(self, tl, bl, rl, pl, i: int, j: int) -> None:
+        if j > i:
+            self._pt += tl[i:j]
+            self._pb += bl[i:j]
+            self._pr += rl[i:j]
+            self._pp += pl[i:j]
+
     def flush(self) -> None:
         """Insert the buffered, incomplete sub-sector now."""
-        pend = self._pend
-        if not pend:
+        if not self._pt:
             return
-        if len(pend) == 1:
-            bt, i, j = pend[0]
-            parts = (bt.t[i:j], bt.bearing_rad[i:j], bt.range_m[i:j], bt.est_pose[i:j])
-        else:
-            parts = tuple(
-                np.concatenate([getattr(bt, name)[i:j] for bt, i, j in pend])
-                for name in ("t", "bearing_rad", "range_m", "est_pose")
-            )
-        self._pend = []
-        self._pend_n = 0
+        parts = (self._pt, self._pb, self._pr, self._pp)
+        self._pt, self._pb, self._pr, self._pp = [], [], [], []
         self._insert(*parts, self._pend_plane)
 
     def _insert(
-        self, t: np.ndarray, bearing: np.ndarray, r: np.ndarray, pose: np.ndarray, plane: str
+        self,
+        t: list[float],
+        bearing: list[float],
+        r: list[float],
+        poses: list[list[float]],
+        plane: str,
     ) -> None:
-        # a sub-sector holds a handful of beams: plain floats beat small-array numpy here
+        # a sub-sector holds a handful of beams: the geometry in plain floats beats
+        # small-array numpy; OctoMap gets one call per beam and tree (each beam has its own
+        # origin, and with the free-space margin its own free length)
         k = len(t)
-        poses = pose.tolist()
         if not self.cfg.per_beam_pose:
             poses = [poses[-1]] * k
-        mx, my, mz = (float(x) for x in self._mount)
+        mx, my, mz = self._mount
         res = self.res
         max_r = self.max_range
         beyond = max_r + res  # misses end just beyond maxrange: OctoMap only clears
         horizontal = plane == "horizontal"
         margin = self.cfg.free_margin_m
-        self._roll_window(float(t[-1]))
+        self._roll_window(t[-1])
         trees = (self.tree,) if self._next_tree is None else (self.tree, self._next_tree)
-        slot_of = self._slot
-        seg: list[float] = []
         shared = k > 1 and all(q == poses[0] for q in poses)
-        ends_shared = []
-        for q, b, rj, tj in zip(poses, bearing.tolist(), r.tolist(), t.tolist(), strict=True):
+        ends: list[tuple[float, float, float]] = []
+        origins: list[tuple[float, float, float]] = []
+        seg: list[tuple[float, ...]] = []
+        hits: list[int] = []
+        for j, (q, b, rj) in enumerate(zip(poses, bearing, r, strict=True)):
             c, s = math.cos(q[3]), math.sin(q[3])
             ox = q[0] + c * mx - s * my
             oy = q[1] + s * mx + c * my
@@ -207,52 +243,59 @@ class LocalMap:
                 ax, ay, az = c * cb - s * sb, s * cb + c * sb, 0.0
             else:
                 ax, ay, az = cb * c, cb * s, sb
-            hit = rj == rj  # not NaN
-            reach = rj if hit else beyond
-            end = (ox + ax * reach, oy + ay * reach, oz + az * reach)
-            if hit and margin > 0.0:
-                # free space up to `margin` short of the return (the end lies beyond that
-                # maxrange, so OctoMap only clears), then the return itself
-                pe, po = np.array([end]), np.array([ox, oy, oz])
-                for tree in trees:
-                    if reach > margin:
-                        tree.insertPointCloud(pe, po, maxrange=reach - margin, lazy_eval=True)
-                    tree.updateNode(pe[0], True, lazy_eval=True)
-            elif shared:
-                ends_shared.append(end)
+            if rj == rj:  # a return
+                end = (ox + ax * rj, oy + ay * rj, oz + az * rj)
+                seg.append((ox, oy, oz, *end))
+                hits.append(j)
             else:
-                pe, po = np.array([end]), np.array([ox, oy, oz])
-                for tree in trees:
-                    tree.insertPointCloud(pe, po, maxrange=max_r, lazy_eval=True)
-            if hit:
-                seg += (ox, oy, oz, *end)
-                key = (math.floor(end[0] / res), math.floor(end[1] / res), math.floor(end[2] / res))
-                slot = slot_of.get(key)
-                if slot is None:
-                    slot = self._add(key)
-                if tj > self._times[slot]:
-                    self._times[slot] = tj
-                self._qseq[slot] = -1
-            else:
-                seg += (ox, oy, oz, ox + ax * max_r, oy + ay * max_r, oz + az * max_r)
-        if ends_shared:
-            q = poses[0]
-            c, s = math.cos(q[3]), math.sin(q[3])
-            origin = np.array([q[0] + c * mx - s * my, q[1] + s * mx + c * my, q[2] + mz])
-            pe = np.array(ends_shared)
-            for tree in trees:
-                tree.insertPointCloud(pe, origin, maxrange=max_r, lazy_eval=True)
+                end = (ox + ax * beyond, oy + ay * beyond, oz + az * beyond)
+                seg.append((ox, oy, oz, ox + ax * max_r, oy + ay * max_r, oz + az * max_r))
+            ends.append(end)
+            origins.append((ox, oy, oz))
+        pe = np.array(ends)
+        po = np.array(origins)
+        hit_set = set(hits)
+        for tree in trees:
+            ipc = tree.insertPointCloud
+            batch: list[int] = []
+            for j, rj in enumerate(r):
+                if margin > 0.0 and j in hit_set:
+                    # free space up to `margin` short of the return (the end lies beyond
+                    # that maxrange, so OctoMap only clears), then the return itself
+                    if rj > margin:
+                        ipc(pe[j : j + 1], po[j], maxrange=rj - margin, lazy_eval=True)
+                    tree.updateNode(pe[j], True, lazy_eval=True)
+                elif shared:
+                    batch.append(j)
+                else:
+                    ipc(pe[j : j + 1], po[j], maxrange=max_r, lazy_eval=True)
+            if batch:
+                ipc(pe[batch], po[0], maxrange=max_r, lazy_eval=True)
+        if hits:
+            self._add_returns(pe[hits], [t[j] for j in hits])
+        self._log_segments(seg)
         self.beams_inserted += k
         self.subsectors_inserted += 1
-        self._seg_buf += seg
-        if len(self._seg_buf) > 6 * _SEG_CAP:
-            self._drop_segments()
         q = poses[-1]
         self._pos = (q[0], q[1], q[2])
         if self._prune_pos is None:
             self._prune_pos = self._pos
         elif math.dist(self._pos, self._prune_pos) >= self.cfg.prune_distance_m:
             self.prune()
+
+    def _add_returns(self, ends: np.ndarray, t: list[float]) -> None:
+        """Index the cells the returns ``ends`` (h, 3) ended in, with their times ``t``."""
+        slot_of = self._slot
+        slots = []
+        for key in np.floor(ends / self.res).astype(np.int64).tolist():
+            key = tuple(key)
+            slot = slot_of.get(key)
+            if slot is None:
+                slot = self._add(key)
+            slots.append(slot)
+        np.maximum.at(self._times, slots, t)
+        self._ver[slots] = -1
+        self._known[slots] = False
 
     def _add(self, key: tuple[int, int, int]) -> int:
         n = self._n
@@ -262,21 +305,34 @@ class LocalMap:
             self._centres = np.resize(self._centres, (cap, 3))
             self._times = np.resize(self._times, cap)
             self._occ = np.resize(self._occ, cap)
-            self._qseq = np.resize(self._qseq, cap)
+            self._ver = np.resize(self._ver, cap)
+            self._known = np.resize(self._known, cap)
         res = self.res
         self._keys[n] = key
         self._centres[n] = ((key[0] + 0.5) * res, (key[1] + 0.5) * res, (key[2] + 0.5) * res)
         self._times[n] = -math.inf
         self._occ[n] = False
-        self._qseq[n] = -1
+        self._ver[n] = -1
+        self._known[n] = False
         self._slot[key] = n
         self._n = n + 1
         return n
 
-    def _drop_segments(self) -> None:
-        # every cached label becomes stale (refreshed from the tree on its next query)
-        self._seg_buf = []
-        self._q += 1
+    def _log_segments(self, seg: list[tuple[float, ...]]) -> None:
+        k = len(seg)
+        if k >= _SEG_KEEP:  # a big multibeam ping: only its newest rows can matter
+            self._seg_base += self._seg_len + k - _SEG_KEEP
+            self._seg[:_SEG_KEEP] = seg[k - _SEG_KEEP :]
+            self._seg_len = _SEG_KEEP
+            return
+        if self._seg_len + k > len(self._seg):
+            keep = min(_SEG_KEEP, self._seg_len)  # the newest rows, all a check may need
+            drop = self._seg_len - keep
+            self._seg[:keep] = self._seg[drop : self._seg_len]
+            self._seg_base += drop
+            self._seg_len = keep
+        self._seg[self._seg_len : self._seg_len + k] = seg
+        self._seg_len += k
 
     # ------------------------------------------------------------------ locality
     def prune(self) -> None:
@@ -288,10 +344,10 @@ class LocalMap:
         n = self._n
         c = self._centres[:n]
         far = np.einsum("ij,ij->i", c - pos, c - pos) > radius * radius
-        known_free = ~self._occ[:n] & (self._qseq[:n] >= 0)
+        known_free = ~self._occ[:n] & self._known[:n]
         keep = np.flatnonzero(~(far | known_free))
         m = len(keep)
-        for name in ("_keys", "_centres", "_times", "_occ", "_qseq"):
+        for name in ("_keys", "_centres", "_times", "_occ", "_ver", "_known"):
             arr = getattr(self, name)
             arr[:m] = arr[keep]
         self._n = m
@@ -299,9 +355,39 @@ class LocalMap:
         self._prune_pos = self._pos
 
     # ------------------------------------------------------------------ queries
-    def _refresh(self, idx: np.ndarray) -> None:
-        if idx.size:
-            self._occ[idx] = self.tree.getLabels(self._centres[idx]) == 1
+    def _labels(self, idx: np.ndarray) -> None:
+        """Bring the cached labels of slots ``idx`` up to date (exactly the tree's).
+
+        A cached label is stale when the cell was hit since it was read (``_ver`` = -1),
+        or the tree was swapped, or it is occupied and a beam logged since passed within
+        half a cell diagonal of its centre (the free-space traversal may have lowered it).
+        A free label cannot go stale otherwise: only a return raises occupancy. Occupied
+        labels older than the segment log are read again without checking.
+        """
+        if idx.size == 0:
+            return
+        nseg = self._seg_base + self._seg_len
+        lim = max(nseg - _SEG_KEEP, 0)
+        v = self._ver[idx]
+        need = v < lim  # never read, hit since, tree swapped, or older than the log
+        chk = self._occ[idx] & (v >= lim) & (v < nseg)
+        if np.count_nonzero(chk) >= _CHECK_MIN:
+            # occupied labels with beams since: only those near a beam are read again
+            # (all beams since the oldest of them: a superset, still exact)
+            chk = np.flatnonzero(chk)
+            seg = self._seg[int(v[chk].min()) - self._seg_base : self._seg_len]
+            ref = seg[0, :3]
+            near = _near_segments(
+                self._centres[idx[chk]] - ref, seg[:, :3] - ref, seg[:, 3:] - ref, self._near_r
+            )
+            need[chk[near]] = True
+        else:
+            need |= chk  # a few cells: reading them is cheaper than the geometry
+        ask = idx[need]
+        if ask.size:
+            self._occ[ask] = self.tree.getLabels(self._centres[ask]) == 1
+            self._known[ask] = True
+        self._ver[idx] = nseg
 
     def occupied_points(self) -> np.ndarray:
         """Centres of all occupied (p > 0.5) cells of the local map.
@@ -309,12 +395,11 @@ class LocalMap:
         Returns
         -------
         (n, 3) float
-            NED [m]. Asks the tree about every candidate (milliseconds); for logging and
-            export, not for the control loop.
+            NED [m]. Exact, from the cached labels (see :meth:`cells_in_box`); for logging
+            and export.
         """
         idx = np.arange(self._n)
-        self._refresh(idx)
-        self._qseq[idx] = self._q
+        self._labels(idx)
         return self._centres[idx[self._occ[idx]]].copy()
 
     def cells_in_box(
@@ -342,22 +427,13 @@ class LocalMap:
         cs, sn = math.cos(psi), math.sin(psi)
         rt = np.array([[cs, -sn, 0.0], [sn, cs, 0.0], [0.0, 0.0, 1.0]])
         body = (c - np.asarray(eta[:3], dtype=float)) @ rt
-        inb = np.flatnonzero(((body >= lo) & (body <= hi)).all(axis=1))
-        last = self._q
-        if inb.size:
-            fresh = self._qseq[inb] == last
-            need = ~fresh
-            check = np.flatnonzero(fresh & self._occ[inb])
-            if check.size and self._seg_buf:
-                seg = np.array(self._seg_buf).reshape(-1, 6)
-                radius = self.res * (0.5 * math.sqrt(3.0) + 1e-3)
-                need[check[_near_segments(c[inb[check]], seg[:, :3], seg[:, 3:], radius)]] = True
-            self._refresh(inb[need])
-            self._qseq[inb] = last + 1
-        self._q = last + 1
-        self._seg_buf = []
+        x, y, z = body.T
+        (l0, l1, l2), (h0, h1, h2) = np.asarray(lo).tolist(), np.asarray(hi).tolist()
+        # per axis on 1-d columns: broadcasting over a length-3 axis is several times slower
+        inb = np.flatnonzero((x >= l0) & (x <= h0) & (y >= l1) & (y <= h1) & (z >= l2) & (z <= h2))
+        self._labels(inb)
         sel = inb[self._occ[inb]]
-        return body[sel], self._times[sel].copy()
+        return body[sel], self._times[sel]
 
     def points_in_box(self, eta: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
         """Occupied cells inside the body-frame box [lo, hi] at pose ``eta``.

@@ -45,6 +45,13 @@ _ZERO = fm.Vector3(x=0.0, y=0.0, z=0.0)
 _NED_TO_ENU = fm.Quaternion(x=math.sqrt(0.5), y=math.sqrt(0.5), z=0.0, w=0.0)
 #: the vertical scan plane: the LaserScan's local y axis rotated onto body z (down)
 _VERTICAL_SCAN = fm.Quaternion(x=math.sqrt(0.5), y=0.0, z=0.0, w=math.sqrt(0.5))
+_INF = float("inf")
+_TRUTH_SPEC = reg.CHANNELS[reg.TRUTH_POSE]
+_NAV_SPEC = reg.CHANNELS[reg.NAV_POSE]
+_TF_SPEC = reg.CHANNELS[reg.TF]
+_ERRORS_SPEC = reg.CHANNELS[reg.ERRORS]
+_STATE_SPEC = reg.CHANNELS[reg.STATE]
+_SONAR_SPEC = reg.CHANNELS[reg.SONAR]
 
 
 def part_path(path: str | os.PathLike[str]) -> Path:
@@ -70,8 +77,12 @@ def _num(x: float, nd: int = 4) -> float | None:
     return round(x, nd)
 
 
+#: one encoder for every JSON message (``json.dumps`` with options builds one per call)
+_ENCODER = json.JSONEncoder(separators=(",", ":"), allow_nan=False)
+
+
 def _dumps(doc: Any) -> bytes:
-    return json.dumps(doc, separators=(",", ":"), allow_nan=False).encode()
+    return _ENCODER.encode(doc).encode()
 
 
 class RecorderOptions:
@@ -115,6 +126,11 @@ class Recorder:
         except (OSError, RuntimeError) as exc:
             raise OutputError(f"cannot write: {exc}", where=str(self.part)) from None
         self._channels: dict[str, foxglove.Channel] = {}
+        #: topic → the channel's native ``log`` (skips the Python wrapper's type checks)
+        self._log: dict[str, Any] = {}
+        self._est_specs: dict[str, reg.ChannelSpec] = {}
+        self._scan_pose_h: dict[tuple[float, float], fm.Pose] = {}
+        self._scan_pose_v: dict[tuple[float, float], fm.Pose] = {}
         self.closed = False
         self.messages = 0
 
@@ -136,7 +152,10 @@ class Recorder:
         return ch
 
     def _write(self, spec: reg.ChannelSpec, t: float, data: bytes) -> None:
-        self._channel(spec).log(data, log_time=int(round(t * _NS)))
+        log = self._log.get(spec.topic)
+        if log is None:
+            log = self._log[spec.topic] = self._channel(spec).base.log
+        log(data, int(round(t * _NS)), None)
         self.messages += 1
 
     # -- once per run ---------------------------------------------------------------------
@@ -203,27 +222,24 @@ class Recorder:
         state : ``behaviour``, ``state``, ``loop``, ``lap``.
         """
         ts = _ts(t)
-        for spec, eta in (
-            (reg.CHANNELS[reg.TRUTH_POSE], true_eta),
-            (reg.CHANNELS[reg.NAV_POSE], est_eta),
+        tn, te, td, tpsi = (float(x) for x in true_eta[:4])
+        en, ee, ed, epsi = (float(x) for x in est_eta[:4])
+        q_true = _yaw_q(tpsi)
+        for spec, pose in (
+            (_TRUTH_SPEC, fm.Pose(position=fm.Vector3(x=tn, y=te, z=td), orientation=q_true)),
+            (_NAV_SPEC, fm.Pose(position=fm.Vector3(x=en, y=ee, z=ed), orientation=_yaw_q(epsi))),
         ):
-            pose = fm.Pose(
-                position=fm.Vector3(x=float(eta[0]), y=float(eta[1]), z=float(eta[2])),
-                orientation=_yaw_q(float(eta[3])),
-            )
             self._write(spec, t, fm.PoseInFrame(timestamp=ts, frame_id="world", pose=pose).encode())
         tf = fm.FrameTransform(
             timestamp=ts,
             parent_frame_id="world",
             child_frame_id="base_link",
-            translation=fm.Vector3(
-                x=float(true_eta[0]), y=float(true_eta[1]), z=float(true_eta[2])
-            ),
-            rotation=_yaw_q(float(true_eta[3])),
+            translation=fm.Vector3(x=tn, y=te, z=td),
+            rotation=q_true,
         )
-        self._write(reg.CHANNELS[reg.TF], t, tf.encode())
-        self._write(reg.CHANNELS[reg.ERRORS], t, _dumps({k: _num(v) for k, v in errors.items()}))
-        self._write(reg.CHANNELS[reg.STATE], t, _dumps(state))
+        self._write(_TF_SPEC, t, tf.encode())
+        self._write(_ERRORS_SPEC, t, _dumps({k: _num(v) for k, v in errors.items()}))
+        self._write(_STATE_SPEC, t, _dumps(state))
 
     def beams(
         self,
@@ -242,30 +258,34 @@ class Recorder:
         k = len(t)
         if k == 0:
             return
-        orient = _IDENTITY if plane == "horizontal" else _VERTICAL_SCAN
-        pose = fm.Pose(position=fm.Vector3(x=mount_xz[0], y=0.0, z=mount_xz[1]), orientation=orient)
+        if plane == "horizontal":
+            pose = self._scan_pose_h.get(mount_xz)
+        else:
+            pose = self._scan_pose_v.get(mount_xz)
+        if pose is None:
+            orient = _IDENTITY if plane == "horizontal" else _VERTICAL_SCAN
+            pose = fm.Pose(
+                position=fm.Vector3(x=mount_xz[0], y=0.0, z=mount_xz[1]), orientation=orient
+            )
+            (self._scan_pose_h if plane == "horizontal" else self._scan_pose_v)[mount_xz] = pose
+        tl = t.tolist() if isinstance(t, np.ndarray) else [float(x) for x in t]
+        bl = bearing_rad.tolist() if isinstance(bearing_rad, np.ndarray) else list(bearing_rad)
+        rl = range_m.tolist() if isinstance(range_m, np.ndarray) else list(range_m)
         start = 0
-        spec = reg.CHANNELS[reg.SONAR]
         for i in range(1, k + 1):
-            split = i == k
-            if not split and i >= 2:
-                split = (bearing_rad[i] - bearing_rad[i - 1]) * (
-                    bearing_rad[i - 1] - bearing_rad[i - 2]
-                ) < 0
-            if not split:
+            if i < k and (i < 2 or (bl[i] - bl[i - 1]) * (bl[i - 1] - bl[i - 2]) >= 0):
                 continue
-            seg = range_m[start:i]
-            ranges = [float("inf") if r != r else round(float(r), 3) for r in seg]
+            ranges = [_INF if r != r else round(r, 3) for r in rl[start:i]]
             msg = fm.LaserScan(
-                timestamp=_ts(float(t[start])),
+                timestamp=_ts(tl[start]),
                 frame_id="base_link",
                 pose=pose,
-                start_angle=float(bearing_rad[start]),
-                end_angle=float(bearing_rad[i - 1]),
+                start_angle=bl[start],
+                end_angle=bl[i - 1],
                 ranges=ranges,
                 intensities=[],
             )
-            self._write(spec, float(t[start]), msg.encode())
+            self._write(_SONAR_SPEC, tl[start], msg.encode())
             start = i
 
     def estimates(self, t: float, estimates: dict[str, Any]) -> None:
@@ -279,7 +299,10 @@ class Recorder:
                 "detected": bool(e.detected),
                 "t_newest": _num(e.t_newest, 3),
             }
-            self._write(reg.estimation_spec(name), t, _dumps(doc))
+            spec = self._est_specs.get(name)
+            if spec is None:
+                spec = self._est_specs[name] = reg.estimation_spec(name)
+            self._write(spec, t, _dumps(doc))
 
     def map_cloud(self, t: float, points: np.ndarray) -> None:
         """Occupied map cells (n, 3) NED [m] as a PointCloud in ``world`` (float32 x, y, z)."""

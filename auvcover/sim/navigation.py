@@ -78,7 +78,7 @@ class Navigation:
         ----------
         true : VehicleState
             True state at the end of the step.
-        ground_vel_ned : (3,) float
+        ground_vel_ned : (3,) float or tuple of 3 float
             True NED velocity over ground during the step [m/s].
         dt : float
             Step [s].
@@ -92,16 +92,19 @@ class Navigation:
             modified, so the caller can keep the previous one for interpolation.
         """
         cfg = self.cfg
-        psi = float(true.eta[3])
+        tn, te, td, psi = true.eta.tolist()
         if t + 1e-9 >= self._next_sample:
             self._next_sample = max(self._next_sample + self._period, t)
-            z = self.rng.standard_normal(5)
+            z = self.rng.standard_normal(5).tolist()
             drop = self.rng.random() < cfg.dvl_dropout_prob
             self._psi_m = wrap_angle(psi + self._bias + self._sig_psi * z[0])
-            self._depth_m = float(true.eta[2]) + cfg.depth_noise_m * z[4]
+            self._depth_m = td + cfg.depth_noise_m * z[4]
             if not drop:
                 c, s = math.cos(psi), math.sin(psi)
-                vn, ve, vd = (float(x) for x in ground_vel_ned)
+                if isinstance(ground_vel_ned, tuple):
+                    vn, ve, vd = ground_vel_ned
+                else:
+                    vn, ve, vd = (float(x) for x in ground_vel_ned)
                 k = 1.0 + cfg.dvl_scale_error
                 sig = cfg.dvl_noise_mps
                 self._dvl = (
@@ -112,17 +115,16 @@ class Navigation:
             self.dvl_valid = not drop
         u, v, w = self._dvl
         c, s = math.cos(self._psi_m), math.sin(self._psi_m)
-        eta = self.eta.copy()
-        eta[0] += (c * u - s * v) * dt
-        eta[1] += (s * u + c * v) * dt
-        eta[2] = self._depth_m
-        eta[3] = self._psi_m
-        if float(true.eta[2]) < cfg.gps_max_depth_m and t + 1e-9 >= self._next_gps:
+        n0, e0 = float(self.eta[0]), float(self.eta[1])
+        n1 = n0 + (c * u - s * v) * dt
+        e1 = e0 + (s * u + c * v) * dt
+        if td < cfg.gps_max_depth_m and t + 1e-9 >= self._next_gps:
             self._next_gps = t + cfg.gps_period_s
             g = self.rng.standard_normal(2) * cfg.gps_noise_m
-            eta[0] = float(true.eta[0]) + g[0]
-            eta[1] = float(true.eta[1]) + g[1]
+            n1 = tn + float(g[0])
+            e1 = te + float(g[1])
             self.gps_fixes += 1
+        eta = np.array([n1, e1, self._depth_m, self._psi_m])
         self.eta = eta
         self.nu = np.array([u, v, w, float(true.nu[3])])
         return eta

@@ -10,7 +10,13 @@ Each step of ``dt`` (``executor.dt_s``), in this order:
 3. navigation updates the estimate from the truth (sensor models);
 4. the sonar fires the beams of the step against the true world, each stamped with the true
    and estimated pose at its own time;
-5. the beams go into the local map with the estimated per-beam poses;
+5. the beams go into the local map with the estimated per-beam poses.
+   Steps 4-5 are deferred until something reads the map (the next profile estimate, map
+   cloud or map reset, at most ``_SONAR_BATCH_STEPS`` steps): the beams of the steps since
+   are then fired in one Embree call. They, their poses and random draws are exactly
+   those of firing step by step, and the map holds the same beams whenever it is read;
+   only the per-call overhead is shared (the sonar log then has one ``LaserScan`` per
+   batch and sweep direction);
 6. every ``estimation.update_period_s`` the regions' profiles are re-estimated;
 7. safety: the true hull clearance is checked (see below);
 8. the recorder writes telemetry at ``executor.log_rate_hz``, beams, estimates at the update
@@ -62,6 +68,8 @@ log = logging.getLogger(__name__)
 Progress = Callable[[float, float, int, int, str], None]
 
 _COMPONENTS = ("world", "vehicle", "navigation", "sonar")
+#: the sonar fires the beams of several steps at once when nothing needs them earlier
+_SONAR_BATCH_STEPS = 8
 
 
 def component_rngs(seed: int) -> dict[str, np.random.Generator]:
@@ -366,6 +374,20 @@ def _run(
     true_eta = vehicle.state.eta
     est_eta = nav.eta
 
+    sonar_steps: list[tuple[float, float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+
+    def flush_sonar() -> None:
+        # fire the beams of the steps since the last flush (one Embree call; the same beams
+        # as step by step) and feed them to the map and the log
+        if not sonar_steps:
+            return
+        batch = sonar.step_many(sonar_steps)
+        sonar_steps.clear()
+        if len(batch):
+            local_map.insert(batch)
+            if recorder is not None:
+                recorder.beams(batch.t, batch.bearing_rad, batch.range_m, plane, mount, max_range)
+
     def flush_events(at: float) -> None:
         for kind, detail in events:
             counts[kind] = counts.get(kind, 0) + 1
@@ -382,6 +404,7 @@ def _run(
                 reason = "duration_limit"
                 break
             if ex.reset_map:
+                flush_sonar()  # the beams before the reset are logged, then forgotten
                 local_map.reset()
                 estimates = {}
                 ex.reset_map = False
@@ -392,24 +415,21 @@ def _run(
             true0, est0 = true_eta, est_eta
             state1 = vehicle.step(nu_ref, dt, t)
             true_eta = state1.eta
-            est_eta = nav.step(state1, vehicle.ground_velocity, dt, t + dt)
-            batch = sonar.step(t, dt, true0, true_eta, est0, est_eta)
-            if len(batch):
-                local_map.insert(batch)
-                if recorder is not None:
-                    recorder.beams(
-                        batch.t, batch.bearing_rad, batch.range_m, plane, mount, max_range
-                    )
+            est_eta = nav.step(state1, vehicle.ground_velocity_f, dt, t + dt)
+            sonar_steps.append((t, dt, true0, true_eta, est0, est_eta))
+            if len(sonar_steps) >= _SONAR_BATCH_STEPS:
+                flush_sonar()
             t1 = t + dt
             if t1 >= next_est - 1e-9:
+                flush_sonar()
                 next_est += est_period
                 estimates = estimator.update(local_map, est_eta, t1)
                 if recorder is not None and ex.state in ("approach", "follow"):
                     recorder.estimates(t1, estimates)
             is_log = t1 >= next_log - 1e-9
             if t1 >= safety.next_check:
-                gv = vehicle.ground_velocity
-                speed = math.sqrt(float(gv @ gv))
+                vn, ve, vd = vehicle.ground_velocity_f
+                speed = math.sqrt(vn * vn + ve * ve + vd * vd)
                 safety.check(t1, true_eta, speed, float(state1.nu[3]), events)
             if is_log:
                 next_log += log_period
@@ -445,6 +465,7 @@ def _run(
                         },
                     )
             if recorder is not None and t1 >= next_cloud - 1e-9:
+                flush_sonar()
                 next_cloud += cloud_period
                 recorder.map_cloud(t1, local_map.occupied_points())
             if events:
@@ -457,11 +478,13 @@ def _run(
                 ex.abort(t1, "mission_timeout")
     except KeyboardInterrupt:
         # the log stays valid: the abort event goes in, run() closes the recorder
+        flush_sonar()
         ex.abort(t, "interrupted")
         flush_events(t)
         if recorder is not None:
             recorder.event(t, "end", {"reason": "interrupted", "aborted": True})
         raise
+    flush_sonar()
     if events:
         flush_events(t)
     sim_time = k * dt

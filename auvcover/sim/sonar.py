@@ -113,8 +113,12 @@ def beam_axes(
     return origin, axis, p_in, p_out
 
 
-def _as_pose(x) -> np.ndarray:
-    return np.asarray(getattr(x, "eta", x), dtype=float)
+def _pose_list(x) -> list[float]:
+    """A pose given as (4,) array, sequence or VehicleState, as a list of 4 floats."""
+    x = getattr(x, "eta", x)
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    return [float(v) for v in x]
 
 
 def _body_rays(bearings: np.ndarray, cone: np.ndarray, plane: str) -> np.ndarray:
@@ -197,6 +201,11 @@ class Sonar:
             pl: [[tuple(r) for r in b] for b in rays.tolist()] for pl, rays in self._rays.items()
         }
         self._mount_f = tuple(float(x) for x in self.mount)
+        e = np.empty(0)
+        self._empty = {
+            pl: SonarBatch(e, e, e, np.empty((0, 4)), np.empty((0, 4)), pl, self.mount)
+            for pl in ("horizontal", "vertical")
+        }
 
     def set_plane(self, plane: str) -> None:
         """Turn the head on its rotary support to scan ``"horizontal"`` or ``"vertical"``."""
@@ -221,50 +230,76 @@ class Sonar:
         SonarBatch
             Possibly empty (k = 0).
         """
+        return self.step_many([(t0, dt, true0, true1, est0, est1)])
+
+    def step_many(self, steps: list[tuple]) -> SonarBatch:
+        """:meth:`step` over consecutive simulation steps at once, in one Embree call.
+
+        The beams, their poses and their random draws are exactly those of calling
+        :meth:`step` on each step in turn (the draws are taken step by step); only the
+        per-call overhead is shared, so a caller that needs the beams only every few steps
+        saves most of it.
+
+        Parameters
+        ----------
+        steps : list of (t0, dt, true0, true1, est0, est1)
+            The arguments of :meth:`step` for each step, in time order.
+
+        Returns
+        -------
+        SonarBatch
+            The beams of all the steps, in firing order; possibly empty.
+        """
         cfg = self.cfg
         bdt = self._beam_dt
-        k0 = math.ceil((t0 - _EPS_T) / bdt)
-        k1 = math.ceil((t0 + dt - _EPS_T) / bdt)
         plane = self.plane
-        if k1 <= k0:
-            e = np.empty(0)
-            return SonarBatch(e, e, e, np.empty((0, 4)), np.empty((0, 4)), plane, self.mount)
-        # poses at each firing time, interpolated between the step's ends (headings the
-        # short way round); plain floats: a step holds only a few beams
-        a0 = _as_pose(true0).tolist() + _as_pose(est0).tolist()
-        da = [
-            y - x
-            for x, y in zip(a0, _as_pose(true1).tolist() + _as_pose(est1).tolist(), strict=True)
-        ]
-        da[3] = (da[3] + math.pi) % _TWO_PI - math.pi
-        da[7] = (da[7] + math.pi) % _TWO_PI - math.pi
-        fire_t = [k * bdt for k in range(k0, k1)]
-        poses = []
-        for tau in fire_t:
-            f = (tau - t0) / dt
-            q = [x + f * y for x, y in zip(a0, da, strict=True)]
-            q[3] = (q[3] + math.pi) % _TWO_PI - math.pi
-            q[7] = (q[7] + math.pi) % _TWO_PI - math.pi
-            poses.append(q)
+        fire_t: list[float] = []
+        ks: list[int] = []
+        poses: list[list[float]] = []
+        per_step: list[int] = []
+        for t0, dt, true0, true1, est0, est1 in steps:
+            k0 = math.ceil((t0 - _EPS_T) / bdt)
+            k1 = math.ceil((t0 + dt - _EPS_T) / bdt)
+            if k1 <= k0:
+                continue
+            # poses at each firing time, interpolated between the step's ends (headings the
+            # short way round); plain floats: a step holds only a few beams, where numpy's
+            # per-call overhead would dominate
+            a0 = _pose_list(true0) + _pose_list(est0)
+            da = [y - x for x, y in zip(a0, _pose_list(true1) + _pose_list(est1), strict=True)]
+            da[3] = (da[3] + math.pi) % _TWO_PI - math.pi
+            da[7] = (da[7] + math.pi) % _TWO_PI - math.pi
+            ts = [k * bdt for k in range(k0, k1)]
+            for tau in ts:
+                f = (tau - t0) / dt
+                q = [x + f * y for x, y in zip(a0, da, strict=True)]
+                q[3] = (q[3] + math.pi) % _TWO_PI - math.pi
+                q[7] = (q[7] + math.pi) % _TWO_PI - math.pi
+                poses.append(q)
+            fire_t += ts
+            ks += range(k0, k1)
+            per_step.append(k1 - k0)
+        if not fire_t:
+            return self._empty[plane]
         mx, my, mz = self._mount_f
-        world = self.world
-        ox0, oy0, oz0 = world.offset_f
+        ox0, oy0, oz0 = self.world.offset_f
         if cfg.model == "scanning":
             n = self._n_steps
             if self._full_circle:
-                idx = [k % n for k in range(k0, k1)]
+                idx = [k % n for k in ks]
             else:
-                idx = [k % (2 * n) for k in range(k0, k1)]
+                idx = [k % (2 * n) for k in ks]
                 idx = [i if i <= n else 2 * n - i for i in idx]
             body = self._rays_py[plane]
+            nr = len(self._cone)
             o_list: list[float] = []
             d_list: list[float] = []
             for q, i in zip(poses, idx, strict=True):
                 c, s = math.cos(q[3]), math.sin(q[3])
                 o = (q[0] + c * mx - s * my - ox0, q[1] + s * mx + c * my - oy0, q[2] + mz - oz0)
+                o_list += o * nr
                 for x, y, z in body[i]:
                     d_list += (c * x - s * y, s * x + c * y, z)
-                    o_list += o
             origins = np.array(o_list, dtype=np.float32).reshape(-1, 3)
             dirs = np.array(d_list, dtype=np.float32).reshape(-1, 3)
             t = np.array(fire_t)
@@ -272,7 +307,9 @@ class Sonar:
         else:
             nb = len(self.bearings)
             idx = list(range(nb)) * len(fire_t)
+            per_step = [nb * m for m in per_step]
             body = self._rays[plane]  # (nb, r, 3)
+            nr = body.shape[1]
             o_parts, d_parts = [], []
             for q in poses:
                 c, s = math.cos(q[3]), math.sin(q[3])
@@ -288,17 +325,23 @@ class Sonar:
             t = np.repeat(np.array(fire_t), nb)
             pose_arr = np.repeat(np.array(poses), nb, axis=0)
         k = len(idx)
-        nr = len(self._cone)
-        r_min = world.cast_local(origins, dirs, cfg.max_range_m).reshape(k, nr).min(axis=1)
-        # one fixed set of draws per beam, whatever the geometry: reproducible streams
-        z = self.rng.standard_normal(k).tolist()
-        u = self.rng.random((k, 3)).tolist()
-        lo, hi = cfg.min_range_m, cfg.max_range_m
+        hi = cfg.max_range_m
+        tfar = self.world.cast_tfar(origins, dirs, hi)
+        r_min = tfar.reshape(k, nr).min(axis=1).tolist() if nr > 1 else tfar.tolist()
+        # one fixed set of draws per beam, whatever the geometry, taken step by step:
+        # reproducible streams, the same however the steps are grouped
+        z: list[float] = []
+        u: list[list[float]] = []
+        for m in per_step:
+            z += self.rng.standard_normal(m).tolist()
+            u += self.rng.random((m, 3)).tolist()
+        lo = cfg.min_range_m
+        far = float(np.float32(hi))  # what the cast reports for no hit
         sig, p_out, p_drop = cfg.range_noise_m, cfg.outlier_prob, cfg.dropout_prob
         meas = []
-        for r, zj, (u0, u1, u2) in zip(r_min.tolist(), z, u, strict=True):
-            if r < lo:
-                r = math.inf  # blanked
+        for r, zj, (u0, u1, u2) in zip(r_min, z, u, strict=True):
+            if r < lo or r == far:
+                r = math.inf  # blanked, or no return
             if u0 < p_out:
                 m = lo + u1 * (min(r, hi) - lo)
             else:

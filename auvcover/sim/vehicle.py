@@ -63,16 +63,17 @@ class Current:
         f = rng.uniform(0.7, 1.3, size=2)
         self._w = 2.0 * math.pi / (cfg.gust_period_s * f)
         self._phi = rng.uniform(0.0, 2.0 * math.pi, size=2)
+        # the same numbers as plain floats (the step loop is scalar)
+        self._wf = tuple(self._w.tolist())
+        self._phif = tuple(self._phi.tolist())
+        self._base = (cfg.north_mps, cfg.east_mps, cfg.gust_mps)
 
     def at(self, t: float) -> tuple[float, float, float]:
         """Current (north, east, down) [m/s] at time ``t`` [s]."""
-        c = self.cfg
-        g = c.gust_mps
-        return (
-            c.north_mps + g * math.sin(self._w[0] * t + self._phi[0]),
-            c.east_mps + g * math.sin(self._w[1] * t + self._phi[1]),
-            0.0,
-        )
+        cn, ce, g = self._base
+        w0, w1 = self._wf
+        p0, p1 = self._phif
+        return (cn + g * math.sin(w0 * t + p0), ce + g * math.sin(w1 * t + p1), 0.0)
 
 
 class Vehicle:
@@ -95,6 +96,8 @@ class Vehicle:
         Current true state.
     ground_velocity : (3,) float
         NED velocity over ground of the last step [m/s] (what a DVL measures).
+    ground_velocity_f : tuple of 3 float
+        The same, as plain floats.
     """
 
     def __init__(
@@ -110,6 +113,8 @@ class Vehicle:
             np.asarray(initial.eta, dtype=float).copy(), np.asarray(initial.nu, dtype=float).copy()
         )
         self.ground_velocity = np.zeros(3)
+        self.ground_velocity_f = (0.0, 0.0, 0.0)
+        self._decay: dict[float, tuple[float, ...]] = {}
         self._vmax = (
             cfg.max_surge_mps,
             cfg.max_sway_mps,
@@ -136,16 +141,20 @@ class Vehicle:
         VehicleState
             The new state (fresh arrays; the previous state object is left untouched).
         """
-        nu = self.state.nu
+        nu = self.state.nu.tolist()
+        ref = nu_ref.tolist() if isinstance(nu_ref, np.ndarray) else [float(x) for x in nu_ref]
+        decay = self._decay.get(dt)
+        if decay is None:
+            decay = self._decay[dt] = tuple(math.exp(-dt / tau) for tau in self._tau)
         new = [0.0, 0.0, 0.0, 0.0]
         for i in range(4):
             vmax = self._vmax[i]
-            ref = min(max(float(nu_ref[i]), -vmax), vmax)
-            cur = float(nu[i])
-            target = ref + (cur - ref) * math.exp(-dt / self._tau[i])
+            r = min(max(ref[i], -vmax), vmax)
+            cur = nu[i]
+            target = r + (cur - r) * decay[i]
             dmax = self._amax[i] * dt
             new[i] = cur + min(max(target - cur, -dmax), dmax)
-        n, e, d, psi = (float(x) for x in self.state.eta)
+        n, e, d, psi = self.state.eta.tolist()
         psi_mid = psi + 0.5 * new[3] * dt
         c, s = math.cos(psi_mid), math.sin(psi_mid)
         cn, ce, cd = self.current.at(t)
@@ -157,6 +166,8 @@ class Vehicle:
             d_new = 0.0
             vd = -d / dt
         eta = np.array([n + vn * dt, e + ve * dt, d_new, wrap_angle(psi + new[3] * dt)])
-        self.ground_velocity = np.array([vn, ve, vd])
+        #: the same as plain floats, for scalar consumers (navigation, the runner)
+        self.ground_velocity_f = (vn, ve, vd)
+        self.ground_velocity = np.array(self.ground_velocity_f)
         self.state = VehicleState(eta, np.array(new))
         return self.state

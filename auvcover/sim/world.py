@@ -109,6 +109,7 @@ class World:
         nh = cfg.following_rays
         self._fan_h = np.linspace(-0.5 * math.pi, 0.5 * math.pi, nh)
         self._fan_v = np.linspace(-math.pi, math.pi, 2 * (nh - 1), endpoint=False)
+        self._cos_v, self._sin_v = np.cos(self._fan_v), np.sin(self._fan_v)
 
     @classmethod
     def from_mesh(cls, mesh: trimesh.Trimesh, cfg: WorldConfig | None = None) -> World:
@@ -158,18 +159,46 @@ class World:
         Returns
         -------
         (k,) float
-            Ranges [m], ``inf`` for no hit.
+            Ranges [m], ``inf`` for no hit (a hit at exactly ``max_range`` reads as none).
         """
         k = origins.shape[0]
         if k == 0:
             return np.empty(0)
-        res = self._scene.run(
+        tfar = self.cast_tfar(origins, dirs, max_range)
+        r = tfar.astype(np.float64)
+        r[tfar == np.float32(max_range)] = np.inf
+        return r
+
+    def cast_tfar(self, origins: np.ndarray, dirs: np.ndarray, max_range: float) -> np.ndarray:
+        """The cheapest cast: Embree's DISTANCE query, which returns only the hit distance.
+
+        Parameters
+        ----------
+        origins : (k, 3) float32
+            Ray origins minus the world's offset [m] (see :attr:`offset_f`).
+        dirs : (k, 3) float32
+            Unit directions.
+        max_range : float
+            [m].
+
+        Returns
+        -------
+        (k,) float32
+            Range to the first hit [m]; exactly ``float32(max_range)`` when nothing is hit
+            within it.
+        """
+        return self._scene.run(
             origins,
             np.asarray(dirs, dtype=np.float32).reshape(-1, 3),
-            dists=np.full(k, max_range, dtype=np.float32),
-            output=1,
+            dists=np.full(origins.shape[0], max_range, dtype=np.float32),
+            query="DISTANCE",
         )
-        return np.where(res["geomID"] < 0, np.inf, res["tfar"])
+
+    def _local_origins(self, eta: np.ndarray, k: int) -> np.ndarray:
+        """(k, 3) float32: the position of ``eta`` shifted by ``-offset``, repeated."""
+        o = np.empty((k, 3), dtype=np.float32)
+        o[:] = np.asarray(eta[:3], dtype=float) - self._offset
+        return o
 
     # ------------------------------------------------------------------ queries
     def clearance(self, eta: np.ndarray, size: tuple[float, float, float]) -> float:
@@ -196,12 +225,11 @@ class World:
         reach = float(np.linalg.norm(half)) + search
         c, s = math.cos(eta[3]), math.sin(eta[3])
         db = self._clear_dirs
-        dw = np.empty_like(db)
+        dw = np.empty(db.shape, dtype=np.float32)
         dw[:, 0] = c * db[:, 0] - s * db[:, 1]
         dw[:, 1] = s * db[:, 0] + c * db[:, 1]
         dw[:, 2] = db[:, 2]
-        origin = np.asarray(eta[:3], dtype=float)
-        r = self.cast(np.broadcast_to(origin, dw.shape), dw, reach)
+        r = self.cast_local(self._local_origins(eta, len(db)), dw, reach)
         hit = np.isfinite(r)
         if not hit.any():
             return float(search)
@@ -235,17 +263,18 @@ class World:
         psi = float(eta[3])
         if plane == "horizontal":
             ang = psi + self._fan_h
-            dirs = np.stack([np.cos(ang), np.sin(ang), np.zeros_like(ang)], axis=1)
+            dirs = np.zeros((len(ang), 3), dtype=np.float32)
+            dirs[:, 0] = np.cos(ang)
+            dirs[:, 1] = np.sin(ang)
         elif plane == "vertical":
-            cb, sb = np.cos(self._fan_v), np.sin(self._fan_v)
-            dirs = np.stack([cb * math.cos(psi), cb * math.sin(psi), sb], axis=1)
+            dirs = np.empty((len(self._fan_v), 3), dtype=np.float32)
+            dirs[:, 0] = self._cos_v * math.cos(psi)
+            dirs[:, 1] = self._cos_v * math.sin(psi)
+            dirs[:, 2] = self._sin_v
         else:
             raise ValueError(f"plane must be 'horizontal' or 'vertical', got {plane!r}")
-        origin = np.asarray(eta[:3], dtype=float)
-        r = self.cast(np.broadcast_to(origin, dirs.shape), dirs, max_range)
-        if not np.isfinite(r).any():
-            return math.nan
-        return float(np.nanmin(r))
+        r = float(self.cast_tfar(self._local_origins(eta, len(dirs)), dirs, max_range).min())
+        return math.nan if r == float(np.float32(max_range)) else r
 
 
 def load_world(cfg: WorldConfig, base_dir: Path, rng: np.random.Generator) -> World:
