@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from .._lazy import trimesh
 
 __all__ = ["Bathymetry"]

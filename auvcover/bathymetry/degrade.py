@@ -4,9 +4,8 @@ low-resolution, possibly wrong map; the follower reacts to the real structure)."
 from __future__ import annotations
 
 import numpy as np
-from .._lazy import trimesh
-from scipy.ndimage import uniform_filter
 
+from .._lazy import trimesh
 from ..sim.config import PriorConfig
 from .core import Bathymetry
 from .query import bilinear_depth
@@ -26,6 +25,8 @@ def coarsen_grid(
     -------
     north : (my,) float, east : (mx,) float, depth : (my, mx) float
     """
+    from scipy.ndimage import uniform_filter  # deferred: ~0.6 s to import
+
     step = float(np.mean(np.diff(north)) + np.mean(np.diff(east))) / 2
     # an odd window, so that the average is centred on the node (an even one shifts it)
     k = 2 * int(round(0.5 * cell_m / step)) + 1

@@ -15,8 +15,8 @@ from __future__ import annotations
 import logging
 
 import numpy as np
-from .._lazy import trimesh
 
+from .._lazy import trimesh
 from ..errors import BathymetryError
 from .config import TOLERANCES, BathymetryTolerances
 from .core import Bathymetry

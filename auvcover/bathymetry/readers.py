@@ -25,8 +25,8 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-from .._lazy import trimesh
 
+from .._lazy import trimesh
 from ..errors import BathymetryError, MissingExtraError
 from .config import TOLERANCES, BathymetryTolerances
 from .core import Bathymetry

@@ -18,8 +18,8 @@ numbers. ``scripts/generate_bathymetry.py`` writes them to ``bathymetry/``.
 from __future__ import annotations
 
 import numpy as np
+
 from .._lazy import trimesh
-from scipy.ndimage import gaussian_filter
 
 __all__ = [
     "BUILTIN_NAMES",
@@ -67,6 +67,8 @@ def _smootherstep(t: np.ndarray) -> np.ndarray:
 
 def _roughness(shape: tuple[int, int], rng: np.random.Generator) -> np.ndarray:
     """Multi-octave Gaussian-filtered noise, unit-free, std ≈ 1."""
+    from scipy.ndimage import gaussian_filter  # deferred: scipy.ndimage costs ~0.6 s to import
+
     # (sigma [cells], weight): 10 m, 4 m, 1.6 m, 0.8 m features
     octaves = ((25.0, 0.45), (10.0, 0.35), (4.0, 0.3), (2.0, 0.15))
     total = np.zeros(shape)

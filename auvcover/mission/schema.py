@@ -44,21 +44,42 @@ class ExecutorConfig:
     """Task executor and simulation loop limits."""
 
     dt_s: float = field(0.1, doc="simulation and control step", gt=0.0, le=1.0)
-    loop_timeout_s: float = field(3600.0, doc="a loop not closed after this long is abandoned", gt=0.0)
+    loop_timeout_s: float = field(
+        3600.0, doc="a loop not closed after this long is abandoned", gt=0.0
+    )
     mission_timeout_s: float = field(14400.0, doc="the mission is aborted after this long", gt=0.0)
-    approach_timeout_s: float = field(600.0, doc="give up approaching a start point after this long", gt=0.0)
-    closure_radius_m: float = field(2.0, doc="loop closes when the vehicle returns within this distance of the start", gt=0.0)
-    closure_min_fraction: float = field(0.8, doc="…and has travelled at least this fraction of the planned loop length", gt=0.0, le=2.0)
-    waypoint_tolerance_m: float = field(0.5, doc="a transit waypoint is reached within this distance", gt=0.0)
+    approach_timeout_s: float = field(
+        600.0, doc="give up approaching a start point after this long", gt=0.0
+    )
+    closure_radius_m: float = field(
+        2.0, doc="loop closes when the vehicle returns within this distance of the start", gt=0.0
+    )
+    closure_min_fraction: float = field(
+        0.8,
+        doc="…and has travelled at least this fraction of the planned loop length",
+        gt=0.0,
+        le=2.0,
+    )
+    waypoint_tolerance_m: float = field(
+        0.5, doc="a transit waypoint is reached within this distance", gt=0.0
+    )
     laps: int = field(1, doc="laps per closed loop", ge=1)
-    approach_speed_mps: float = field(0.2, doc="forward speed while approaching a start point with no profile in sight", gt=0.0)
+    approach_speed_mps: float = field(
+        0.2, doc="forward speed while approaching a start point with no profile in sight", gt=0.0
+    )
     approach_engage_margin_m: float = field(
-        1.0, doc="on the last transit leg, a front profile closer than δh plus this ends the transit", ge=0.0
+        1.0,
+        doc="on the last transit leg, a front profile closer than δh plus this ends the transit",
+        ge=0.0,
     )
     transit_face_distance_m: float = field(
-        10.0, doc="on transit legs longer than this the vehicle faces its direction of travel", gt=0.0
+        10.0,
+        doc="on transit legs longer than this the vehicle faces its direction of travel",
+        gt=0.0,
     )
-    waypoint_slow_radius_m: float = field(2.0, doc="transit speed ramps down within this distance of a waypoint", gt=0.0)
+    waypoint_slow_radius_m: float = field(
+        2.0, doc="transit speed ramps down within this distance of a waypoint", gt=0.0
+    )
     approach_depth_tolerance_m: float = field(
         0.5,
         doc="a front profile ends the transit early only once the depth is within this of the loop's depth (the map cells of the descent belong to other depths)",
@@ -70,8 +91,12 @@ class ExecutorConfig:
         ge=0.0,
     )
     surface_depth_m: float = field(0.3, doc="the vehicle has surfaced above this depth", gt=0.0)
-    log_rate_hz: float = field(5.0, doc="rate of the telemetry channels (poses, errors, state)", gt=0.0)
-    map_cloud_period_s: float = field(1.0, doc="time between occupied-cell point clouds in the log", gt=0.0)
+    log_rate_hz: float = field(
+        5.0, doc="rate of the telemetry channels (poses, errors, state)", gt=0.0
+    )
+    map_cloud_period_s: float = field(
+        1.0, doc="time between occupied-cell point clouds in the log", gt=0.0
+    )
     back_off_s: float = field(
         1.0,
         doc="after a near-miss the vehicle backs away from the structure for this long, at transit speed (1 s at 0.5 m/s restores a 0.5 m margin from just under it without throwing the follower 1.5 m off its offset)",
@@ -139,7 +164,9 @@ def mission_from_mapping(data: Any, *, where: str, base_dir: Path) -> Mission:
     allowed = {"schema", "name", "type", "seed", "origin", "crs", "plan", *SECTIONS}
     for key in data:
         if key not in allowed:
-            raise MissionError(f"unknown key; expected one of {', '.join(sorted(allowed))}", where=f"{where}:{key}")
+            raise MissionError(
+                f"unknown key; expected one of {', '.join(sorted(allowed))}", where=f"{where}:{key}"
+            )
     schema = data.get("schema")
     if schema != SCHEMA:
         raise MissionError(f"expected schema: {SCHEMA}, got {schema!r}", where=f"{where}:schema")
@@ -153,7 +180,9 @@ def mission_from_mapping(data: Any, *, where: str, base_dir: Path) -> Mission:
     try:
         origin_arr = np.asarray(origin, dtype=float).reshape(3)
     except (TypeError, ValueError):
-        raise MissionError("expected [easting, northing, elevation] in metres", where=f"{where}:origin") from None
+        raise MissionError(
+            "expected [easting, northing, elevation] in metres", where=f"{where}:origin"
+        ) from None
     sections = {}
     for key, cls in SECTIONS.items():
         try:
@@ -164,7 +193,9 @@ def mission_from_mapping(data: Any, *, where: str, base_dir: Path) -> Mission:
     plan = None
     if mtype == "coverage":
         if "plan" not in data:
-            raise MissionError("a coverage mission needs a plan (run `auvcover plan`)", where=f"{where}:plan")
+            raise MissionError(
+                "a coverage mission needs a plan (run `auvcover plan`)", where=f"{where}:plan"
+            )
         try:
             plan = plan_from_mapping(data["plan"], "plan")
         except MissionError as exc:

@@ -23,10 +23,10 @@ from dataclasses import dataclass
 import contourpy
 import numpy as np
 import shapely
-from .._lazy import trimesh
 from shapely.geometry import MultiLineString, Polygon, box
 from shapely.geometry.base import BaseGeometry
 
+from .._lazy import trimesh
 from ..bathymetry.core import Bathymetry
 
 __all__ = [

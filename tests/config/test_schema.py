@@ -66,7 +66,9 @@ def test_mission_errors(tmp_path):
     path.write_text(yaml.safe_dump(data))
     with pytest.raises(MissionError) as exc:
         load_mission(path)
-    assert str(exc.value).startswith(f"{path}:control.horizontal.offset_m: expected a value > 0.0 m")
+    assert str(exc.value).startswith(
+        f"{path}:control.horizontal.offset_m: expected a value > 0.0 m"
+    )
     path.write_text("schema: auvcover/mission/1\nname: a: b\nseed: 1\n")
     with pytest.raises(MissionError, match=r"bad.yaml:2: invalid YAML"):
         load_mission(path)
