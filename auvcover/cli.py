@@ -37,7 +37,9 @@ def _version(value: bool) -> None:
 
 @app.callback()
 def main(
-    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="Show the version and exit."),
+    version: bool = typer.Option(
+        False, "--version", callback=_version, is_eager=True, help="Show the version and exit."
+    ),
 ) -> None:
     """Coverage planning and profile following for close-proximity AUV inspection."""
 
@@ -68,26 +70,70 @@ def emit_json(doc: Any) -> None:
 @app.command("plan")
 @handle_errors
 def plan_cmd(
-    bathy: str = typer.Argument(..., help="Prior bathymetry (.xyz .asc .tif .stl .ply .obj .off) or builtin:NAME."),
+    bathy: str = typer.Argument(
+        ..., help="Prior bathymetry (.xyz .asc .tif .stl .ply .obj .off) or builtin:NAME."
+    ),
     output: str = typer.Option("mission.yaml", "-o", "--output", help="Mission file to write."),
-    offset_m: float = typer.Option(5.0, "--offset-m", help="Ω, distance kept from the structure [m]."),
-    aperture_deg: float = typer.Option(60.0, "--aperture-deg", help="α, imaging sensor aperture [deg]."),
-    overlap: float = typer.Option(0.0, "--overlap", help="Footprint overlap between levels, in [0, 1)."),
-    levels_m: str | None = typer.Option(None, "--levels-m", help="Explicit level depths, comma-separated [m], e.g. 33,31."),
-    top_depth_m: float | None = typer.Option(None, "--top-depth-m", help="Shallowest level [m] (default: half a footprint under the shallowest data)."),
-    bottom_depth_m: float | None = typer.Option(None, "--bottom-depth-m", help="Deepest level bound [m] (default: deepest level with a closed loop)."),
-    launch_n_m: float | None = typer.Option(None, "--launch-n-m", help="Launch point north, local [m] (default: above the deepest point)."),
-    launch_e_m: float | None = typer.Option(None, "--launch-e-m", help="Launch point east, local [m]."),
-    order: str = typer.Option("deepest-first", "--order", help="Level order: deepest-first or shallowest-first."),
-    edge_order: str = typer.Option("greedy-2opt", "--edge-order", help="Order within a level: greedy-2opt or greedy."),
-    z_is_depth: bool = typer.Option(False, "--z-is-depth", help="The file's z is depth (positive down)."),
-    file_frame: str = typer.Option("enu", "--file-frame", help="File axes: enu (x east, y north) or ned (x north, y east, z down)."),
-    sonar_max_range_m: float | None = typer.Option(None, "--sonar-max-range-m", help="Sonar maximum range written to the mission [m]."),
-    plot: str | None = typer.Option(None, "--plot", help="Write the plan figure (top and side view), e.g. plan.png."),
-    geojson: str | None = typer.Option(None, "--geojson", help="Write the plan as GeoJSON in the source CRS."),
-    json_out: bool = typer.Option(False, "--json", help="Print a JSON summary to stdout (and nothing else there)."),
+    offset_m: float = typer.Option(
+        5.0, "--offset-m", help="Ω, distance kept from the structure [m]."
+    ),
+    aperture_deg: float = typer.Option(
+        60.0, "--aperture-deg", help="α, imaging sensor aperture [deg]."
+    ),
+    overlap: float = typer.Option(
+        0.0, "--overlap", help="Footprint overlap between levels, in [0, 1)."
+    ),
+    levels_m: str | None = typer.Option(
+        None, "--levels-m", help="Explicit level depths, comma-separated [m], e.g. 33,31."
+    ),
+    top_depth_m: float | None = typer.Option(
+        None,
+        "--top-depth-m",
+        help="Shallowest level [m] (default: half a footprint under the shallowest data).",
+    ),
+    bottom_depth_m: float | None = typer.Option(
+        None,
+        "--bottom-depth-m",
+        help="Deepest level bound [m] (default: deepest level with a closed loop).",
+    ),
+    launch_n_m: float | None = typer.Option(
+        None,
+        "--launch-n-m",
+        help="Launch point north, local [m] (default: above the deepest point).",
+    ),
+    launch_e_m: float | None = typer.Option(
+        None, "--launch-e-m", help="Launch point east, local [m]."
+    ),
+    order: str = typer.Option(
+        "deepest-first", "--order", help="Level order: deepest-first or shallowest-first."
+    ),
+    edge_order: str = typer.Option(
+        "greedy-2opt", "--edge-order", help="Order within a level: greedy-2opt or greedy."
+    ),
+    z_is_depth: bool = typer.Option(
+        False, "--z-is-depth", help="The file's z is depth (positive down)."
+    ),
+    file_frame: str = typer.Option(
+        "enu",
+        "--file-frame",
+        help="File axes: enu (x east, y north) or ned (x north, y east, z down).",
+    ),
+    sonar_max_range_m: float | None = typer.Option(
+        None, "--sonar-max-range-m", help="Sonar maximum range written to the mission [m]."
+    ),
+    plot: str | None = typer.Option(
+        None, "--plot", help="Write the plan figure (top and side view), e.g. plan.png."
+    ),
+    geojson: str | None = typer.Option(
+        None, "--geojson", help="Write the plan as GeoJSON in the source CRS."
+    ),
+    json_out: bool = typer.Option(
+        False, "--json", help="Print a JSON summary to stdout (and nothing else there)."
+    ),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary table."),
-    name: str | None = typer.Option(None, "--name", help="Mission name (default: the bathymetry file's stem)."),
+    name: str | None = typer.Option(
+        None, "--name", help="Mission name (default: the bathymetry file's stem)."
+    ),
 ) -> None:
     """Plan Δλ-spaced cross-section loops with ordered start points and write mission.yaml."""
     import numpy as np
@@ -102,9 +148,13 @@ def plan_cmd(
         try:
             levels = tuple(float(v) for v in levels_m.split(",") if v.strip())
         except ValueError:
-            raise PlanningError(f"expected comma-separated depths in metres, got {levels_m!r}", where="--levels-m") from None
+            raise PlanningError(
+                f"expected comma-separated depths in metres, got {levels_m!r}", where="--levels-m"
+            ) from None
     if (launch_n_m is None) != (launch_e_m is None):
-        raise PlanningError("give both --launch-n-m and --launch-e-m, or neither", where="--launch-n-m")
+        raise PlanningError(
+            "give both --launch-n-m and --launch-e-m, or neither", where="--launch-n-m"
+        )
     if file_frame not in ("enu", "ned"):
         raise PlanningError(f"expected enu or ned, got {file_frame!r}", where="--file-frame")
     params = PlanParams(
@@ -119,30 +169,56 @@ def plan_cmd(
         edge_order=edge_order,
     )
     if edge_order not in ("greedy-2opt", "greedy"):
-        raise PlanningError(f"expected greedy-2opt or greedy, got {edge_order!r}", where="--edge-order")
+        raise PlanningError(
+            f"expected greedy-2opt or greedy, got {edge_order!r}", where="--edge-order"
+        )
     res = plan_file(
-        bathy, params, output, name=name, z_is_depth=z_is_depth, file_frame=file_frame,
-        plot=plot, geojson=geojson, sonar_max_range_m=sonar_max_range_m,
+        bathy,
+        params,
+        output,
+        name=name,
+        z_is_depth=z_is_depth,
+        file_frame=file_frame,
+        plot=plot,
+        geojson=geojson,
+        sonar_max_range_m=sonar_max_range_m,
     )
     cp = res.plan
     if json_out:
         emit_json(plan_summary(cp, str(res.mission_path)))
     if quiet:
         return
-    table = Table(title=f"auvcover plan: Ω = {offset_m:g} m, α = {aperture_deg:g}°, Δλ = {cp.delta_lambda_m:.2f} m")
-    for col in ("#", "level", "depth [m]", "edges (closed/open)", "path", "length [m]", "start n, e [m]", "transit"):
+    table = Table(
+        title=f"auvcover plan: Ω = {offset_m:g} m, α = {aperture_deg:g}°, Δλ = {cp.delta_lambda_m:.2f} m"
+    )
+    for col in (
+        "#",
+        "level",
+        "depth [m]",
+        "edges (closed/open)",
+        "path",
+        "length [m]",
+        "start n, e [m]",
+        "transit",
+    ):
         table.add_column(col, justify="right")
     for i, (lp, t) in enumerate(zip(cp.loops, cp.transits, strict=True)):
         c, o = cp.edge_counts[lp.level_index] if lp.level_index < len(cp.edge_counts) else (0, 0)
         table.add_row(
-            str(i + 1), str(lp.level_index + 1), f"{lp.depth_m:.2f}", f"{c}/{o}",
-            "closed" if lp.closed else "open", f"{lp.length_m:.1f}",
-            f"{lp.start[0]:.1f}, {lp.start[1]:.1f}", f"{t.resolution} {t.length_m:.1f} m",
+            str(i + 1),
+            str(lp.level_index + 1),
+            f"{lp.depth_m:.2f}",
+            f"{c}/{o}",
+            "closed" if lp.closed else "open",
+            f"{lp.length_m:.1f}",
+            f"{lp.start[0]:.1f}, {lp.start[1]:.1f}",
+            f"{t.resolution} {t.length_m:.1f} m",
         )
     console.print(table)
     console.print(
         f"total {cp.total_path_m:.0f} m, about {cp.estimated_duration_s / 60:.1f} min; "
-        f"mission: {res.mission_path}", highlight=False,
+        f"mission: {res.mission_path}",
+        highlight=False,
     )
     for path in (res.plot_path, res.geojson_path):
         if path is not None:
@@ -156,12 +232,22 @@ def plan_cmd(
 @app.command("run")
 @handle_errors
 def run_cmd(
-    mission: str = typer.Argument(..., help="mission.yaml (written by `auvcover plan`, or a transect)."),
+    mission: str = typer.Argument(
+        ..., help="mission.yaml (written by `auvcover plan`, or a transect)."
+    ),
     output: str = typer.Option("log.mcap", "-o", "--output", help="MCAP log to write."),
-    seed: int | None = typer.Option(None, "--seed", help="Override the mission's seed (same seed ⇒ same log)."),
-    duration_s: float | None = typer.Option(None, "--duration-s", help="Stop after this much simulated time [s]."),
-    json_out: bool = typer.Option(False, "--json", help="Print the result as JSON to stdout (and nothing else there)."),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar and no summary table."),
+    seed: int | None = typer.Option(
+        None, "--seed", help="Override the mission's seed (same seed ⇒ same log)."
+    ),
+    duration_s: float | None = typer.Option(
+        None, "--duration-s", help="Stop after this much simulated time [s]."
+    ),
+    json_out: bool = typer.Option(
+        False, "--json", help="Print the result as JSON to stdout (and nothing else there)."
+    ),
+    quiet: bool = typer.Option(
+        False, "--quiet", "-q", help="No progress bar and no summary table."
+    ),
 ) -> None:
     """Fly a mission in the simulator and record everything to an MCAP log (Foxglove-ready).
 
@@ -200,8 +286,14 @@ def run_cmd(
 
         def progress(t: float, expected: float, done: int, planned: int, state: str) -> None:
             total = max(expected, t) if expected > 0 else None
-            bar.update(task, completed=t, total=total, sim=f"{t / 60:.1f} min sim",
-                       loops=f"{done}/{planned}", state=state)
+            bar.update(
+                task,
+                completed=t,
+                total=total,
+                sim=f"{t / 60:.1f} min sim",
+                loops=f"{done}/{planned}",
+                state=state,
+            )
 
         res = run(m, Recorder(output), seed=seed, duration_s=duration_s, progress=progress)
     if json_out:
@@ -223,7 +315,10 @@ def run_cmd(
             ("true distance error max", metres(res.max_true_error_m)),
             ("estimated distance error RMS", metres(res.rms_est_error_m)),
             ("collisions / near misses", f"{res.collisions} / {res.near_misses}"),
-            ("90° turns / recoveries / ceiling turns", f"{res.turn90} / {res.recoveries} / {res.ceiling_turns}"),
+            (
+                "90° turns / recoveries / ceiling turns",
+                f"{res.turn90} / {res.recoveries} / {res.ceiling_turns}",
+            ),
             ("result", "completed" if not res.aborted else f"aborted: {res.reason}"),
             ("log", f"{res.log} ({res.log_bytes / 1e6:.1f} MB)"),
         ]
@@ -238,14 +333,22 @@ def run_cmd(
 @handle_errors
 def report_cmd(
     log: str = typer.Argument(..., help="log.mcap written by `auvcover run`."),
-    output: str = typer.Option("report", "-o", "--output", help="Output folder (created if its parent exists)."),
-    json_out: bool = typer.Option(False, "--json", help="Print report.json to stdout (and nothing else there)."),
+    output: str = typer.Option(
+        "report", "-o", "--output", help="Output folder (created if its parent exists)."
+    ),
+    json_out: bool = typer.Option(
+        False, "--json", help="Print report.json to stdout (and nothing else there)."
+    ),
     fmt: str = typer.Option("png", "--format", help="Figure format: png, svg or pdf."),
     fail_if: list[str] | None = typer.Option(  # noqa: B008 - typer declares options this way
-        None, "--fail-if", help="Exit 1 when EXPR holds, e.g. 'true_distance_error_m.max>1.5' (repeatable)."
+        None,
+        "--fail-if",
+        help="Exit 1 when EXPR holds, e.g. 'true_distance_error_m.max>1.5' (repeatable).",
     ),
     world: str | None = typer.Option(
-        None, "--world", help="True world file or builtin:NAME (default: the mesh recorded in the log)."
+        None,
+        "--world",
+        help="True world file or builtin:NAME (default: the mesh recorded in the log).",
     ),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary table."),
 ) -> None:
@@ -291,10 +394,14 @@ def report_cmd(
 @app.command("demo")
 @handle_errors
 def demo_cmd(
-    output: str = typer.Option("auvcover-demo", "-o", "--output", help="Folder for the mission, log and report."),
+    output: str = typer.Option(
+        "auvcover-demo", "-o", "--output", help="Folder for the mission, log and report."
+    ),
     seed: int = typer.Option(0, "--seed", help="Mission seed."),
     duration_s: float | None = typer.Option(
-        None, "--duration-s", help="Stop the simulated mission after this long [s] (loops then incomplete)."
+        None,
+        "--duration-s",
+        help="Stop the simulated mission after this long [s] (loops then incomplete).",
     ),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="Only print where the report is."),
 ) -> None:

@@ -52,9 +52,12 @@ def field(
 
 def _type_name(tp: Any) -> str:
     if isinstance(tp, type):
-        return {"float": "a number", "int": "an integer", "str": "a string", "bool": "true/false"}.get(
-            tp.__name__, tp.__name__
-        )
+        return {
+            "float": "a number",
+            "int": "an integer",
+            "str": "a string",
+            "bool": "true/false",
+        }.get(tp.__name__, tp.__name__)
     return str(tp)
 
 
@@ -81,8 +84,12 @@ def _coerce(value: Any, tp: Any, where: str) -> Any:
         if len(args) == 2 and args[1] is Ellipsis:
             return tuple(_coerce(v, args[0], f"{where}[{i}]") for i, v in enumerate(value))
         if len(value) != len(args):
-            raise MissionError(f"expected a list of {len(args)} values, got {len(value)}", where=where)
-        return tuple(_coerce(v, a, f"{where}[{i}]") for i, (v, a) in enumerate(zip(value, args, strict=True)))
+            raise MissionError(
+                f"expected a list of {len(args)} values, got {len(value)}", where=where
+            )
+        return tuple(
+            _coerce(v, a, f"{where}[{i}]") for i, (v, a) in enumerate(zip(value, args, strict=True))
+        )
     if dataclasses.is_dataclass(tp):
         return from_mapping(tp, value, where)
     if tp is float:
@@ -139,15 +146,15 @@ def from_mapping(cls: type[T], data: Any, where: str = "") -> T:
     if data is None:
         data = {}
     if not isinstance(data, Mapping):
-        raise MissionError(f"expected a mapping of keys, got {type(data).__name__}", where=where or None)
+        raise MissionError(
+            f"expected a mapping of keys, got {type(data).__name__}", where=where or None
+        )
     hints = typing.get_type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}  # type: ignore[arg-type]
     unknown = sorted(set(data) - set(fields))
     if unknown:
         key = f"{where}.{unknown[0]}" if where else str(unknown[0])
-        raise MissionError(
-            f"unknown key; expected one of {', '.join(sorted(fields))}", where=key
-        )
+        raise MissionError(f"unknown key; expected one of {', '.join(sorted(fields))}", where=key)
     kwargs = {}
     for name, f in fields.items():
         key = f"{where}.{name}" if where else name

@@ -1,3 +1,5 @@
+# CIRS pool blueprint, the paper's horizontal trial (4 m, delta_h 1.5 m, two laps); made by
+# scripts/make_missions.sh, then set up for an indoor tank (changed values say why).
 schema: auvcover/mission/1
 name: pool
 type: coverage
@@ -32,11 +34,11 @@ vehicle:
   heave_tau_s: 1.0
   yaw_tau_s: 0.8
   transit_speed_mps: 0.5
-  safety_margin_m: 0.5
+  safety_margin_m: 0.25  # at 4 m the 5 m floor is only 0.5 m below the hull; half of that, ~1 s at 0.3 m/s
 current:
-  north_mps: 0.05
-  east_mps: 0.03
-  gust_mps: 0.03
+  north_mps: 0.0  # indoor tank: no current
+  east_mps: 0.0  # indoor tank: no current
+  gust_mps: 0.01  # residual circulation (thruster wash)
   gust_period_s: 120.0
 navigation:
   rate_hz: 10.0
@@ -47,7 +49,7 @@ navigation:
   dvl_dropout_prob: 0.01
   depth_noise_m: 0.02
   gps_noise_m: 1.5
-  gps_max_depth_m: 0.5
+  gps_max_depth_m: 0.0  # indoor tank: no GPS; the estimate starts at the launch pose
   gps_period_s: 1.0
 sonar:
   model: scanning
@@ -64,9 +66,9 @@ sonar:
   outlier_prob: 0.01
   dropout_prob: 0.02
   mount_x_m: 0.5
-  mount_z_m: -0.3
+  mount_z_m: 0.5  # at the hull's bottom: the V ramps come closest to the hull's lower edge, so the sonar scans at that level
 mapping:
-  resolution_m: 0.2
+  resolution_m: 0.1  # δh 1.5 m in a 16 x 8 m tank: 0.1 m cells give the narrow regions enough cells
   prob_hit: 0.7
   prob_miss: 0.4
   clamp_min: 0.12
@@ -81,7 +83,7 @@ estimation:
   min_points: 6
   update_period_s: 0.3
   reach_factor: 2.0
-  lateral_margin_m: 1.0
+  lateral_margin_m: 0.2  # must stay under δh - L/2 - distance tolerance (1.5 - 0.75 - 0.5): wider, the wall ahead falls in the right region
   out_of_plane_margin_m: 0.5
 control:
   horizontal:
@@ -99,6 +101,7 @@ control:
     surge_max_mps: 0.4
     yaw_rate_max_degps: 12.0
     turn_tolerance_deg: 3.0
+    turn_lead_s: 1.2  # = vehicle.sway_tau_s: the sway coasts ~0.36 m while stopping; turn so as to stop at δh from the side wall
     lost_slope_deg: 50.0
   vertical:
     offset_m: 2.0
@@ -113,6 +116,7 @@ control:
     lost_slope_deg: 50.0
     mux_rule: nearest
     mux_hysteresis_m: 0.3
+    handover_m: 1.0
   depth:
     kp: 0.5
     ki: 0.02
@@ -123,14 +127,16 @@ executor:
   loop_timeout_s: 3600.0
   mission_timeout_s: 14400.0
   approach_timeout_s: 600.0
-  closure_radius_m: 2.0
+  closure_radius_m: 0.75  # the loop is only 2.8 x 5 m: 2 m would reach the next corner
   closure_min_fraction: 0.8
   waypoint_tolerance_m: 0.5
-  laps: 1
+  laps: 2  # the paper's two circumnavigations
   approach_speed_mps: 0.2
   approach_engage_margin_m: 1.0
   transit_face_distance_m: 10.0
   waypoint_slow_radius_m: 2.0
+  approach_depth_tolerance_m: 0.1  # on the ramps 0.1 m of depth moves the profile ~0.1 m: start following at the loop's depth
+  approach_wait_sweeps: 1.0
   surface_depth_m: 0.3
   log_rate_hz: 5.0
   map_cloud_period_s: 1.0

@@ -101,6 +101,7 @@ control:
     surge_max_mps: 0.4
     yaw_rate_max_degps: 12.0
     turn_tolerance_deg: 3.0
+    turn_lead_s: 0.0
     lost_slope_deg: 50.0
   vertical:
     offset_m: 2.0
@@ -115,6 +116,7 @@ control:
     lost_slope_deg: 50.0
     mux_rule: nearest
     mux_hysteresis_m: 0.3
+    handover_m: 1.0
   depth:
     kp: 0.5
     ki: 0.02
@@ -133,6 +135,8 @@ executor:
   approach_engage_margin_m: 1.0
   transit_face_distance_m: 10.0
   waypoint_slow_radius_m: 2.0
+  approach_depth_tolerance_m: 0.5
+  approach_wait_sweeps: 1.0
   surface_depth_m: 0.3
   log_rate_hz: 5.0
   map_cloud_period_s: 1.0

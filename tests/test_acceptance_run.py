@@ -83,12 +83,11 @@ def test_determinism_full_mission(repo, tmp_path):
     assert a.sim_time_s == b.sim_time_s and math.isfinite(a.rms_true_error_m)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="CIRS pool at 4 m, δh 1.5 m: collisions with the V-bottom ramps and the tank walls "
-    "(mount_z_m +0.3 and no GPS in the tank still give ~26 contacts and no closed lap); see report",
-)
-def test_cirs_pool_two_laps(cirs_tank_obj, tmp_path):
+def test_cirs_pool_two_laps(cirs_tank_obj, repo, tmp_path):
+    """Paper §7.3 on the shared CIRS mesh: 4 m, δh 1.5 m, two laps, the four concave corners
+    of each lap taken by the 90° turn. The plan is made on the CIRS mesh; every other section
+    is the shipped tank set-up of missions/pool.yaml (no GPS or current indoors, sonar at the
+    hull's bottom, tank-sized regions and closure; see the comments there)."""
     from auvcover.planning import PlanParams
     from auvcover.planning.export import plan_file
 
@@ -100,11 +99,37 @@ def test_cirs_pool_two_laps(cirs_tank_obj, tmp_path):
         z_is_depth=True,
         file_frame="ned",
     )
-    m = load_mission(res_plan.mission_path)
-    m = dataclasses.replace(m, executor=dataclasses.replace(m.executor, laps=2))
-    res = run(m, Recorder(tmp_path / "cirs.mcap"))
-    assert res.completed_loops == 1 and res.collisions == 0
-    assert res.max_true_error_m <= 1.0
-    log = read_log(tmp_path / "cirs.mcap")
+    cirs = load_mission(res_plan.mission_path)
+    tank = load_mission(repo / "missions" / "pool.yaml")
+    sections = ("vehicle", "current", "navigation", "sonar", "mapping", "estimation")
+    m = dataclasses.replace(
+        cirs,
+        control=tank.control,
+        executor=tank.executor,
+        **{k: getattr(tank, k) for k in sections},
+    )
+    _check_pool_two_laps(m, tmp_path / "cirs.mcap")
+
+
+def test_shipped_pool_mission_two_laps(repo, tmp_path):
+    """The same acceptance on missions/pool.yaml as shipped (bathymetry/pool.obj blueprint)."""
+    _check_pool_two_laps(load_mission(repo / "missions" / "pool.yaml"), tmp_path / "pool.mcap")
+
+
+def _check_pool_two_laps(m, path):
+    assert m.executor.laps == 2
+    res = run(m, Recorder(path))
+    assert res.completed_loops == res.planned_loops == 1 and not res.aborted, res
+    assert res.collisions == 0, res
+    assert res.max_true_error_m <= 1.0, res
+    log = read_log(path)
     assert sum(e.kind == "loop_complete" for e in log.events) == 2
-    assert res.turn90 >= 8  # four concave corners per lap
+    # every concave corner, in each of the two laps, by one 90° turn and no other turn
+    assert res.turn90 == 8, res
+    corners = np.asarray(m.plan.loops[0].path)[1:-1]  # the path's four corners
+    assert len(corners) == 4
+    starts = [e.t for e in log.events if e.kind == "turn90"]
+    where = log.true_pose[np.searchsorted(log.t, starts).clip(0, len(log.t) - 1), :2]
+    dist = np.linalg.norm(where[:, None, :] - corners[None], axis=2)
+    assert np.bincount(dist.argmin(axis=1), minlength=4).tolist() == [2, 2, 2, 2]
+    assert dist.min(axis=1).max() < 1.2, dist.min(axis=1)

@@ -31,10 +31,19 @@ class HorizontalConfig:
     turn_tolerance_deg: float = field(
         3.0, doc="a 90° turn ends when the heading is within this of its target", gt=0.0
     )
+    turn_lead_s: float = field(
+        0.0,
+        doc="the 90° turn fires when the right profile is closer than δh + this × the sway "
+        "speed being commanded, so that the vehicle, which coasts about Vy × vehicle.sway_tau_s "
+        "while it stops, turns at δh from the corner's side wall; 0 fires at δh (the paper's "
+        "rule). [s]",
+        ge=0.0,
+    )
     lost_slope_deg: float = field(
         50.0,
         doc="a front fit steeper than this is not a frontal profile (the wall ends at a convex "
-        "corner and the region sees the next face edge-on): it counts as lost; 90 disables",
+        "corner and the region sees the next face edge-on): it counts as lost; a right fit "
+        "steeper than this is the wall ahead seen edge-on and triggers no 90° turn; 90 disables",
         gt=0.0,
         le=90.0,
     )

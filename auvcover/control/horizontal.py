@@ -7,6 +7,11 @@ Rules, in the order they are checked each step:
    less than δh, the vehicle stops and turns 90° clockwise (yaw rate +``turn_rate_degps``)
    until its heading is within ``turn_tolerance_deg`` of the heading at the start of the turn
    plus 90°. This moves the front region to where the right region was (concave corners).
+   With ``turn_lead_s`` > 0 the turn fires earlier, at δh + ``turn_lead_s`` × the sway
+   speed commanded, by the distance the vehicle coasts while it stops.
+   A right-region fit ``y = a·x + b`` steeper than ``lost_slope_deg`` does not count: it is
+   the wall *ahead* seen edge-on (when δh is small next to the hull, as in a 1.5 m pool
+   run, the front wall's cells reach into the right region), not a wall to starboard.
 2. **Recovery** (``recovery``): if the *front* region does not detect a profile, or its fit
    is steeper than ``lost_slope_deg`` (|atan a| — at a convex 90° corner the wall ends and the
    region sees the next face edge-on, which is no frontal profile), the vehicle
@@ -89,6 +94,7 @@ class HorizontalFollower:
         self.surge_pi.reset()
         self.yaw_pi.reset()
         self._turn_target = 0.0
+        self._v_cmd = 0.0
         self._rec_swept = 0.0
         self._last_psi = 0.0
         self.e_hf = float("nan")
@@ -112,6 +118,13 @@ class HorizontalFollower:
         """The front region holds a frontal profile: detected and not steeper than allowed."""
         return bool(front.detected) and abs(front.a) <= self._lost_slope
 
+    def lateral(self, right: EstimateLike) -> bool:
+        """The right region holds a profile to starboard: detected and its fit ``y = a·x + b``
+        not steeper than ``lost_slope_deg``. A steeper fit is the front profile's end seen
+        edge-on (cells of the wall ahead that fall in the right region when δh is small
+        next to the hull), not a wall to the right: it must not trigger the 90° turn."""
+        return bool(right.detected) and abs(right.a) <= self._lost_slope
+
     def step(
         self, front: EstimateLike, right: EstimateLike, psi: float, dt: float, t: float
     ) -> Setpoint:
@@ -129,6 +142,7 @@ class HorizontalFollower:
         """
         if self.mode == TURN90:
             err = wrap_angle(self._turn_target - psi)
+            self._v_cmd = 0.0
             if abs(err) > self._turn_tol:
                 return Setpoint(0.0, 0.0, float("nan"), math.copysign(self._turn_rate, err), TURN90)
             self.mode = FOLLOW
@@ -152,11 +166,13 @@ class HorizontalFollower:
                         ("profile_lost", {"sector_deg": round(math.degrees(self._rec_swept), 1)})
                     )
                 vy = self.cfg.sway_speed_mps
+                self._v_cmd = vy
                 self.e_hf = float("nan")
                 self.slope = float("nan")
                 return Setpoint(0.0, vy, float("nan"), -vy / self.offset_m, RECOVERY)
 
-        if right.detected and right.d < self.offset_m:
+        turn_at = self.offset_m + self.cfg.turn_lead_s * self._v_cmd
+        if self.lateral(right) and right.d < turn_at:
             self.mode = TURN90
             self._turn_target = wrap_angle(psi + 0.5 * math.pi)
             self.events.append(("turn90", {"right_d_m": round(float(right.d), 3)}))
@@ -165,6 +181,7 @@ class HorizontalFollower:
             self.mode = RECOVERY
             self._rec_swept = 0.0
             self._last_psi = psi
+            self._v_cmd = self.cfg.sway_speed_mps
             reason = "not_frontal" if front.detected else "undetected"
             self.events.append(("recovery_start", {"reason": reason}))
             vy = self.cfg.sway_speed_mps
@@ -172,4 +189,5 @@ class HorizontalFollower:
             self.slope = float("nan")
             return Setpoint(0.0, vy, float("nan"), -vy / self.offset_m, RECOVERY)
         u, r, ok = self.regulate(front, dt)
-        return Setpoint(u, self.cfg.sway_speed_mps if ok else 0.0, float("nan"), r, FOLLOW)
+        self._v_cmd = self.cfg.sway_speed_mps if ok else 0.0
+        return Setpoint(u, self._v_cmd, float("nan"), r, FOLLOW)

@@ -184,6 +184,8 @@ class _Safety:
         self.clearance = math.inf
         self.min_clearance = math.inf
         self.in_contact = False
+        #: the current contact episode has already been counted as a collision
+        self.episode_collided = False
         self.back_until = -math.inf
         self.back_dir = np.zeros(3)
         self.near_misses = 0
@@ -217,17 +219,20 @@ class _Safety:
         if slack < 0.0:
             if not self.in_contact:
                 self.in_contact = True
+                self.episode_collided = False
                 self.near_misses += 1
                 detail = {"clearance_m": round(c, 3)}
                 events.append(("near_miss", detail))
                 if c <= 0.0:
                     self.collisions += 1
+                    self.episode_collided = True
                     events.append(("collision", detail))
                 self.back_dir = self._gradient(eta)
                 self.back_until = t + self.back_off_s
-            elif c <= 0.0 and self.collisions < self.near_misses:
-                # the same episode got worse: it is a collision after all
+            elif c <= 0.0 and not self.episode_collided:
+                # the same episode got worse: it is a collision after all (counted once)
                 self.collisions += 1
+                self.episode_collided = True
                 events.append(("collision", {"clearance_m": round(c, 3)}))
         elif self.in_contact and t >= self.back_until:
             self.in_contact = False

@@ -1,0 +1,62 @@
+"""The 90° concave-corner turn (METHOD.md §4.1) in a tight pool: which right-region fits
+count, and the stopping-distance lead (``turn_lead_s``)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from auvcover.control.config import HorizontalConfig
+from auvcover.control.horizontal import FOLLOW, TURN90, HorizontalFollower
+
+
+@dataclass(frozen=True)
+class Est:
+    a: float = 0.0
+    d: float = 1.5
+    detected: bool = True
+    t_newest: float = 0.0
+
+
+NONE = Est(detected=False, d=float("nan"), a=float("nan"))
+
+
+def test_steep_right_fit_is_the_wall_ahead_not_a_corner():
+    # δh 1.5 m: cells of the wall ahead fall in the right region and fit y = a·x + b nearly
+    # along y (|atan a| 70° > lost_slope 50°); that is no wall to starboard
+    f = HorizontalFollower(HorizontalConfig(offset_m=1.5))
+    sp = f.step(Est(d=1.5), Est(a=2.75, d=0.6), 0.0, 0.1, 0.0)
+    assert f.mode == FOLLOW and sp.v == 0.3
+    # the same distance with a lateral fit (atan 0.3 = 16.7°) is a corner: turn
+    sp = f.step(Est(d=1.5), Est(a=0.3, d=0.6), 0.0, 0.1, 0.1)
+    assert f.mode == TURN90 and sp.v == 0.0 and sp.r > 0
+    assert f.events[-1] == ("turn90", {"right_d_m": 0.6})
+    # 50° is the limit: tan(49°) counts, tan(51°) does not
+    f.reset()
+    f.step(Est(d=1.5), Est(a=math.tan(math.radians(51.0)), d=1.0), 0.0, 0.1, 0.0)
+    assert f.mode == FOLLOW
+    f.step(Est(d=1.5), Est(a=math.tan(math.radians(49.0)), d=1.0), 0.0, 0.1, 0.1)
+    assert f.mode == TURN90
+
+
+def test_turn_lead_fires_at_the_stopping_distance_of_the_sway():
+    cfg = HorizontalConfig(offset_m=1.5, sway_speed_mps=0.3, turn_lead_s=1.2)
+    f = HorizontalFollower(cfg)
+    # the first step sways (within tolerance), so the lead is 1.2 s × 0.3 m/s = 0.36 m
+    f.step(Est(d=1.5), NONE, 0.0, 0.1, 0.0)
+    f.step(Est(d=1.5), Est(d=1.87), 0.0, 0.1, 0.1)
+    assert f.mode == FOLLOW  # 1.87 > 1.86
+    f.step(Est(d=1.5), Est(d=1.85), 0.0, 0.1, 0.2)
+    assert f.mode == TURN90
+    # not swaying (out of tolerance): no coasting, so no lead — the paper's δh
+    f.reset()
+    f.step(Est(d=2.5), NONE, 0.0, 0.1, 0.0)  # |e_hf| 1 m > 0.5 m: no sway
+    f.step(Est(d=2.5), Est(d=1.6), 0.0, 0.1, 0.1)
+    assert f.mode == FOLLOW
+    f.step(Est(d=2.5), Est(d=1.45), 0.0, 0.1, 0.2)
+    assert f.mode == TURN90
+    # default: no lead
+    g = HorizontalFollower(HorizontalConfig(offset_m=1.5))
+    g.step(Est(d=1.5), NONE, 0.0, 0.1, 0.0)
+    g.step(Est(d=1.5), Est(d=1.55), 0.0, 0.1, 0.1)
+    assert g.mode == FOLLOW
