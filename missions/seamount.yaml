@@ -1,5 +1,5 @@
 # l'Amarrador-like seamount, the paper's two loops (Omega 5 m, 33 and 31 m); made by
-# scripts/make_missions.sh, then sonar.mount_z_m set to 0.0 (mid-height; see the script).
+# scripts/make_missions.sh.
 schema: auvcover/mission/1
 name: seamount
 type: coverage

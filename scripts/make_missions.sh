@@ -10,11 +10,7 @@ cd "$(dirname "$0")/.."
 AUVCOVER="${AUVCOVER:-auvcover}"
 "$AUVCOVER" plan bathymetry/seamount.xyz -o missions/seamount.yaml --name seamount \
   --offset-m 5 --aperture-deg 60 --levels-m 33,31 --quiet
-# After planning, the seamount's sonar is mounted at the vehicle's mid-height (sonar.mount_z_m 0):
-# Ω is the distance kept at the vehicle's own depth, and on the seamount's flank (about 1 m out per
-# 0.5 m of depth) a sonar 0.3 m above the origin sees the flank ~0.3 m farther than it is there.
-sed -i 's/^  mount_z_m: -0.3$/  mount_z_m: 0.0/' missions/seamount.yaml
-sed -i '1i # l'"'"'Amarrador-like seamount, the paper'"'"'s two loops (Omega 5 m, 33 and 31 m); made by\n# scripts/make_missions.sh, then sonar.mount_z_m set to 0.0 (mid-height; see the script).' \
+sed -i '1i # l'"'"'Amarrador-like seamount, the paper'"'"'s two loops (Omega 5 m, 33 and 31 m); made by\n# scripts/make_missions.sh.' \
   missions/seamount.yaml
 "$AUVCOVER" plan bathymetry/pool.obj -o missions/pool.yaml --name pool --file-frame ned \
   --offset-m 1.5 --aperture-deg 60 --levels-m 4 --sonar-max-range-m 10 --quiet
@@ -28,7 +24,7 @@ pool_set gps_max_depth_m 0.5 0.0 "indoor tank: no GPS; the estimate starts at th
 pool_set north_mps 0.05 0.0 "indoor tank: no current"
 pool_set east_mps 0.03 0.0 "indoor tank: no current"
 pool_set gust_mps 0.03 0.01 "residual circulation (thruster wash)"
-pool_set mount_z_m -0.3 0.5 "at the hull's bottom: the V ramps come closest to the hull's lower edge, so the sonar scans at that level"
+pool_set mount_z_m 0.0 0.5 "at the hull's bottom: the V ramps come closest to the hull's lower edge, so the sonar scans at that level"
 pool_set safety_margin_m 0.5 0.25 "at 4 m the 5 m floor is only 0.5 m below the hull; half of that, ~1 s at 0.3 m/s"
 pool_set resolution_m 0.2 0.1 "δh 1.5 m in a 16 x 8 m tank: 0.1 m cells give the narrow regions enough cells"
 pool_set lateral_margin_m 1.0 0.2 "must stay under δh - L/2 - distance tolerance (1.5 - 0.75 - 0.5): wider, the wall ahead falls in the right region"

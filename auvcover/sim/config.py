@@ -139,7 +139,10 @@ class SonarConfig:
     )
     dropout_prob: float = field(0.02, doc="probability that a beam has no return", ge=0.0, le=1.0)
     mount_x_m: float = field(0.5, doc="sensor position ahead of the vehicle origin")
-    mount_z_m: float = field(-0.3, doc="sensor position below the vehicle origin (negative: above)")
+    # at mid-height the scanned plane is the vehicle's own depth, where the plan keeps Ω: mounted
+    # 0.3 m higher, on a seamount flank (~1 m out per 0.5 m of depth) the sonar saw the flank
+    # ~0.3 m farther than it is at the vehicle's depth (measured bias of d̂, issue 4)
+    mount_z_m: float = field(0.0, doc="sensor position below the vehicle origin (negative: above)")
 
     def validate(self, where: str) -> None:
         from ..errors import MissionError
