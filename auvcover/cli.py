@@ -248,6 +248,9 @@ def run_cmd(
     quiet: bool = typer.Option(
         False, "--quiet", "-q", help="No progress bar and no summary table."
     ),
+    map_out: str | None = typer.Option(
+        None, "--map-out", help="Also write the final local OctoMap as .bt (octovis, ROS)."
+    ),
 ) -> None:
     """Fly a mission in the simulator and record everything to an MCAP log (Foxglove-ready).
 
@@ -269,6 +272,8 @@ def run_cmd(
         raise MissionError(f"expected a non-negative seed, got {seed}", where="--seed")
     m = load_mission(mission)
     check_output_path(output, "-o")
+    if map_out is not None:
+        check_output_path(map_out, "--map-out")
     show = not (quiet or json_out)
     bar = Progress(
         TextColumn("[bold]{task.description}"),
@@ -295,7 +300,14 @@ def run_cmd(
                 state=state,
             )
 
-        res = run(m, Recorder(output), seed=seed, duration_s=duration_s, progress=progress)
+        res = run(
+            m,
+            Recorder(output),
+            seed=seed,
+            duration_s=duration_s,
+            progress=progress,
+            map_path=map_out,
+        )
     if json_out:
         emit_json(res.to_dict())
     elif not quiet:

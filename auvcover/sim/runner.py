@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import logging
 import math
+import os
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
@@ -268,6 +269,7 @@ def run(
     duration_s: float | None = None,
     progress: Progress | None = None,
     world: World | None = None,
+    map_path: str | os.PathLike[str] | None = None,
 ) -> MissionResult:
     """Fly ``mission`` in the simulator.
 
@@ -283,6 +285,9 @@ def run(
     progress : called about once per simulated 10 s.
     world : a prebuilt true world for this mission (saves loading it again across seeds);
         it must come from ``mission.world``.
+    map_path : where to write the local OctoMap as ``.bt`` when the run ends (octovis, ROS
+        ``octomap_server``). The map is local and reset between loops, so this is the map
+        of the last loop or transect.
 
     Returns
     -------
@@ -292,7 +297,7 @@ def run(
     rngs = component_rngs(seed)
     wall0 = time.perf_counter()
     try:
-        result = _run(mission, recorder, seed, rngs, duration_s, progress, world, wall0)
+        result = _run(mission, recorder, seed, rngs, duration_s, progress, world, wall0, map_path)
     except KeyboardInterrupt:
         if recorder is not None and not recorder.closed:
             recorder.close()
@@ -313,6 +318,7 @@ def _run(
     progress: Progress | None,
     world: World | None,
     wall0: float,
+    map_path: str | os.PathLike[str] | None = None,
 ) -> MissionResult:
     if mission.type == "coverage" and (mission.plan is None or not mission.plan.loops):
         raise SimulationError("a coverage mission needs a plan with loops", where="plan")
@@ -502,6 +508,8 @@ def _run(
     )
     if aborted and not reason:
         reason = "loops_not_completed"
+    if map_path is not None:
+        local_map.write_bt(map_path)
     if recorder is not None:
         recorder.event(sim_time, "end", {"reason": reason or "completed", "aborted": aborted})
         path = recorder.close()
