@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -148,8 +149,13 @@ def test_levels_partly_outside_are_reported(tmp_path):
     assert any("50" in d for d in doc["dropped"])
 
 
-@pytest.mark.skipif(shutil.which("ogrinfo") is None, reason="ogrinfo (gdal-bin) not installed")
 def test_geojson_opens_in_ogrinfo(tmp_path):
+    if shutil.which("ogrinfo") is None:
+        # .ci/run installs gdal-bin; there (AUVCOVER_REQUIRE_SHARED=1) a missing tool fails
+        msg = "ogrinfo is not installed (apt-get install -y gdal-bin)"
+        if os.environ.get("AUVCOVER_REQUIRE_SHARED") == "1":
+            pytest.fail(msg)
+        pytest.skip(msg)
     gj = tmp_path / "p.geojson"
     res = CliRunner().invoke(
         app,
