@@ -173,3 +173,38 @@ def test_transect_dive_then_length():
     for k in range(120):
         ex.step(2.0 + k, 0.1, np.array([0.1 * k, 0.0, 5.0, 0.0]), {"bottom": Est(d=2.0)})
     assert ex.completed_loops == 1 and ex.state in ("surface", "done")
+
+
+def test_open_edge_is_followed_to_its_end():
+    """An open profile (runs into the grid edge) completes at its last point, not before."""
+    path = np.column_stack([np.zeros(41), np.linspace(0.0, 40.0, 41)])  # 40 m due east
+    loop = Loop(
+        depth_m=10.0,
+        closed=False,
+        contour=path + [5.0, 0.0],
+        path=path,
+        start=path[0],
+        start_heading_rad=0.0,  # facing north, the structure; advancing east (starboard)
+        length_m=40.0,
+    )
+    tr = Transit(np.array([[-10.0, 0.0, 0.0], [0.0, 0.0, 10.0]]), "direct", 14.1)
+    plan = CoveragePlan(PlanParams(offset_m=5.0), 2.0, (10.0,), (loop,), (tr,))
+    ex = CoverageExecutor(Mission(plan=plan, origin=np.zeros(3)))
+    _start_following(ex)
+    done_at = None
+    for k in range(200):
+        e = 0.3 * k  # sway east at 0.3 m per step
+        ex.step(
+            100.0 + k,
+            1.0,
+            np.array([0.0, e, 10.0, 0.0]),
+            {"front": Est(), "right": Est(detected=False)},
+        )
+        if any(kind == "loop_complete" for kind, _ in ex.events):
+            done_at = e
+            break
+        ex.events.clear()
+    assert done_at is not None
+    # within closure_radius_m of the path's end, and not earlier
+    assert 40.0 - ex.cfg.closure_radius_m - 0.3 <= done_at <= 40.0 + 0.3
+    assert ex.completed_loops == 1 and ex.state == "surface"
