@@ -34,7 +34,12 @@ class MappingConfig:
     )
     window_s: float = field(
         60.0,
-        doc="the tree holds the beams of the last one to three windows: a fresh tree starts every window and replaces the map one window later (memory stays flat)",
+        doc="the map tree is replaced by a fresh one every two windows (memory stays flat); the fresh tree starts receiving the beams `overlap_s` before it takes over",
+        gt=0.0,
+    )
+    overlap_s: float = field(
+        45.0,
+        doc="how long a fresh tree receives the beams alongside the map tree before replacing it (capped at window_s): right after a replacement the map holds only this much of the past; longer overlaps insert every beam into two trees for longer, the costliest part of mapping (seamount, 5 seeds: max distance error 1.11-1.17 m with 60 s, 1.13-1.22 m with 45 s, 1.13-1.45 m with 30 s, 1.21-1.36 m with 20 s)",
         gt=0.0,
     )
     per_beam_pose: bool = field(

@@ -22,9 +22,12 @@
   box and of the whole map are therefore exact and cost tens of microseconds.
 - **Local.** Each time the vehicle has moved ``prune_distance_m``, index entries farther
   than ``local_radius_m`` (and entries known to be free) are dropped. The tree itself is
-  bounded in time: every ``window_s`` a fresh tree starts receiving the beams alongside the
-  current one, and one window later it replaces it, so the map always holds the last one to
-  three windows of beams and memory stays flat on long missions. (Deleting far subtrees
+  bounded in time: every two ``window_s`` it is replaced by a fresh tree that started
+  receiving the beams alongside it ``overlap_s`` earlier, so the map holds the last
+  ``overlap_s`` to two windows of beams and memory stays flat on long missions. While two
+  trees are fed every beam is traversed twice, the costliest part of mapping: a shorter
+  overlap than a window (default 45 s) keeps that to 3/8 of the time instead of half, at
+  the price of a sparser map just after each swap (see ``MappingConfig.overlap_s``). (Deleting far subtrees
   with ``OcTree.deleteNode`` would be the obvious alternative, but in octomap-python 1.10 it
   leaks the deleted nodes, ~0.7 kB per call, measured; dropping a whole tree frees them.)
 """
@@ -136,16 +139,17 @@ class LocalMap:
         return tree
 
     def _roll_window(self, t: float) -> None:
-        """Start a fresh tree every window, and make it the map one window later."""
+        """Replace the map tree every two windows by a fresh one started ``overlap_s`` earlier."""
         if self._phase_t0 is None:
             self._phase_t0 = t
-        if t - self._phase_t0 < self.cfg.window_s:
-            return
-        self._phase_t0 = t
+        age = t - self._phase_t0  # since the map tree took over
+        period = 2.0 * self.cfg.window_s
         if self._next_tree is None:
-            self._next_tree = self._new_tree()
-        else:
+            if age >= period - min(self.cfg.overlap_s, self.cfg.window_s):
+                self._next_tree = self._new_tree()
+        elif age >= period:
             self.tree, self._next_tree = self._next_tree, None
+            self._phase_t0 = t
             self.tree_swaps += 1
             self._ver[: self._n] = -1  # every cached label is stale: ask the new tree
             self._known[: self._n] = False
