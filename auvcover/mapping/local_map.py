@@ -60,15 +60,26 @@ def _near_segments(p: np.ndarray, o: np.ndarray, e: np.ndarray, radius: float) -
 
     The squared distance is expanded into matrix products, ``|w|² − 2·s·(w·d) + s²·|d|²``
     with ``w = p − o``, ``d = e − o`` and the clipped projection ``s`` (few, large numpy
-    operations). Pass local coordinates (tens of metres): the rounding error is then
-    ~1e-13 m², far below the slack of the radius.
+    operations, in place). Pass local coordinates (tens of metres): the rounding error is
+    then ~1e-13 m², far below the slack of the radius.
     """
     d = e - o
-    ll = np.maximum(np.einsum("ij,ij->i", d, d), 1e-18)
-    pd = p @ d.T - np.einsum("ij,ij->i", o, d)  # w·d, (m, s)
-    ww = np.einsum("ij,ij->i", p, p)[:, None] - 2.0 * (p @ o.T) + np.einsum("ij,ij->i", o, o)
-    s = np.clip(pd / ll, 0.0, 1.0)
-    return (ww - s * (2.0 * pd - s * ll) <= radius * radius).any(axis=1)
+    ll = (d * d).sum(axis=1)
+    np.maximum(ll, 1e-18, out=ll)
+    pd = p @ d.T  # w·d, (m, s)
+    pd -= (o * d).sum(axis=1)
+    ww = p @ o.T  # |w|², (m, s)
+    ww *= -2.0
+    ww += (p * p).sum(axis=1)[:, None]
+    ww += (o * o).sum(axis=1)
+    sp = pd / ll
+    np.maximum(sp, 0.0, out=sp)
+    np.minimum(sp, 1.0, out=sp)
+    pd *= 2.0
+    pd -= sp * ll
+    pd *= sp
+    ww -= pd
+    return (ww <= radius * radius).any(axis=1)
 
 
 class LocalMap:
