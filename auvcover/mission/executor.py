@@ -373,10 +373,11 @@ class CoverageExecutor(Executor):
         self._set_state("follow", t, loop=self.loop_index)
         self.behaviour = "follow"
         self._t_loop = t
-        self._p0 = np.array(eta[:2], dtype=float)
+        # plain floats: the closure test runs every step
+        self._p0 = (float(eta[0]), float(eta[1]))
         psi0 = float(eta[3])
-        self._fwd0 = np.array([math.cos(psi0), math.sin(psi0)])
-        self._stbd0 = np.array([-math.sin(psi0), math.cos(psi0)])
+        self._fwd0 = (math.cos(psi0), math.sin(psi0))
+        self._stbd0 = (-math.sin(psi0), math.cos(psi0))
         self._begin_lap(t)
         self.events.append(
             (
@@ -391,17 +392,17 @@ class CoverageExecutor(Executor):
     def _begin_lap(self, t: float) -> None:
         self._travelled = 0.0
         self._left = False
-        self._last_p = self._p0.copy()
+        self._last_p = self._p0
         self._lat_prev = 0.0
 
-    def _closure(self, loop: Loop, p: np.ndarray) -> bool:
+    def _closure(self, loop: Loop, p: tuple[float, float]) -> bool:
         cfg = self.cfg
-        rel = p - self._p0
-        dist = math.hypot(rel[0], rel[1])
+        rx, ry = p[0] - self._p0[0], p[1] - self._p0[1]
+        dist = math.hypot(rx, ry)
         if dist > 2.0 * cfg.closure_radius_m:
             self._left = True
-        lat = float(rel @ self._stbd0)
-        along = float(rel @ self._fwd0)
+        lat = rx * self._stbd0[0] + ry * self._stbd0[1]
+        along = rx * self._fwd0[0] + ry * self._fwd0[1]
         crossed = self._lat_prev < 0.0 <= lat and abs(along) <= 2.0 * cfg.closure_radius_m
         self._lat_prev = lat
         if not self._left:
@@ -417,10 +418,9 @@ class CoverageExecutor(Executor):
 
     def _follow(self, t: float, dt: float, eta: np.ndarray, est: dict[str, Any]) -> np.ndarray:
         loop = self.plan.loops[self.loop_index]
-        p = eta[:2]
-        step = p - self._last_p
-        self._travelled += math.hypot(step[0], step[1])
-        self._last_p = np.array(p, dtype=float)
+        p = (float(eta[0]), float(eta[1]))
+        self._travelled += math.hypot(p[0] - self._last_p[0], p[1] - self._last_p[1])
+        self._last_p = p
         if t - self._t_loop > self.cfg.loop_timeout_s:
             self.events.append(("loop_timeout", {"loop": self.loop_index, "lap": self.lap}))
             self._next_loop(t)

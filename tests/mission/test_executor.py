@@ -78,7 +78,7 @@ def test_loop_closes_once_per_lap():
 def test_no_early_closure_when_track_returns_near_start():
     ex = CoverageExecutor(_circle_mission())
     _start_following(ex)
-    p0 = ex._p0.copy()
+    p0 = np.array(ex._p0)
     loop = ex.plan.loops[0]
     # leave, come back to the start after only a third of the loop length: no closure
     for k in range(60):
@@ -95,7 +95,7 @@ def test_closure_by_gate_crossing_outside_radius():
     _start_following(ex)
     ex._travelled = 0.9 * ex.plan.loops[0].length_m
     ex._left = True
-    p0, fwd, stbd = ex._p0, ex._fwd0, ex._stbd0
+    p0, fwd, stbd = (np.array(x) for x in (ex._p0, ex._fwd0, ex._stbd0))
     closed = []
     for lat in (-1.0, -0.4, 0.2, 0.8):
         p = p0 - 3.0 * fwd + lat * stbd  # 3 m back from the start, across the gate
