@@ -78,6 +78,7 @@ mapping:
   prune_distance_m: 5.0
   free_margin_m: 0.4
   window_s: 60.0
+  overlap_s: 45.0
   per_beam_pose: true
 estimation:
   min_points: 6
