@@ -1,0 +1,74 @@
+"""Print the issue-4 acceptance figures of every built-in case (not a test; no assertions).
+
+Run from the repository root::
+
+    python benchmarks/acceptance_figures.py
+
+Flies the seamount mission over seeds 0–4, the pier, the C-object transect, the shipped pool
+mission and the shared CIRS pool mesh (planned at 4 m, δh 1.5 m, with the tank set-up of
+``missions/pool.yaml``), and prints loops, true distance error RMS / max, collisions, near
+misses, 90° turns, recoveries, ceiling turns, minimum clearance and real-time factor.
+``tests/test_acceptance_run.py`` asserts the bounds on the same cases.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tempfile
+from pathlib import Path
+
+from auvcover.mission.schema import load_mission
+from auvcover.planning import PlanParams
+from auvcover.planning.export import plan_file
+from auvcover.recording import Recorder
+from auvcover.sim.runner import MissionResult, run
+
+REPO = Path(__file__).resolve().parents[1]
+CIRS = REPO.parent / "shared" / "data" / "cirs_tank" / "cirs_tank.obj"
+
+
+def show(name: str, res: MissionResult) -> None:
+    print(
+        f"{name:18s} loops {res.completed_loops}/{res.planned_loops}  "
+        f"true error RMS {res.rms_true_error_m:.3f} m max {res.max_true_error_m:.3f} m  "
+        f"collisions {res.collisions} near misses {res.near_misses}  turn90 {res.turn90} "
+        f"recoveries {res.recoveries} ceiling turns {res.ceiling_turns}  "
+        f"min clearance {res.min_clearance_m:.2f} m  {res.real_time_factor:.0f}x"
+    )
+
+
+def main() -> None:
+    with tempfile.TemporaryDirectory() as tmpd:
+        tmp = Path(tmpd)
+        seamount = load_mission(REPO / "missions" / "seamount.yaml")
+        for seed in range(5):
+            show(f"seamount seed {seed}", run(seamount, Recorder(tmp / "s.mcap"), seed=seed))
+        for name in ("pier", "c_object", "pool"):
+            show(
+                name,
+                run(load_mission(REPO / "missions" / f"{name}.yaml"), Recorder(tmp / "m.mcap")),
+            )
+        if not CIRS.is_file():
+            print(f"CIRS pool: {CIRS} is missing")
+            return
+        planned = plan_file(
+            str(CIRS),
+            PlanParams(offset_m=1.5, levels_m=(4.0,)),
+            tmp / "cirs.yaml",
+            name="cirs",
+            z_is_depth=True,
+            file_frame="ned",
+        )
+        tank = load_mission(REPO / "missions" / "pool.yaml")
+        sections = ("vehicle", "current", "navigation", "sonar", "mapping", "estimation")
+        cirs = dataclasses.replace(
+            load_mission(planned.mission_path),
+            control=tank.control,
+            executor=tank.executor,
+            **{k: getattr(tank, k) for k in sections},
+        )
+        show("CIRS pool", run(cirs, Recorder(tmp / "cirs.mcap")))
+
+
+if __name__ == "__main__":
+    main()
