@@ -56,22 +56,40 @@ def test_pier_recovery_at_each_convex_corner(repo, tmp_path):
 
 
 def test_c_object_bottom_cliff_ceiling(repo, tmp_path):
+    """Paper §7.1 (Fig. 19/20): the whole C profile — seabed, the lower arm's front face and
+    top, the back wall, the upper arm's underside (180° turn) out to the lip, the turn reverted,
+    the upper arm's front face climbed and its top followed."""
     m = load_mission(repo / "missions" / "c_object.yaml")
     res = run(m, Recorder(tmp_path / "c.mcap"))
     assert res.completed_loops == 1 and res.collisions == 0, res
     log = read_log(tmp_path / "c.mcap")
+    follow = log.state == "follow"
     seq = []
-    for b in log.behaviour[log.state == "follow"]:
-        if b in ("bottom", "cliff", "ceiling") and (not seq or seq[-1] != b):
+    for b in log.behaviour[follow]:
+        if b in ("bottom", "cliff", "ceiling", "lip") and (not seq or seq[-1] != b):
             seq.append(b)
     first = [seq.index(b) for b in ("bottom", "cliff", "ceiling")]
     assert first == sorted(first), seq  # bottom, then cliff, then ceiling
-    turns = [e for e in log.events if e.kind == "ceiling_turn" and e.detail["engage"]]
-    assert turns
+    # the ceiling is followed once, to its lip, then the lip is rounded: face, then the top
+    assert seq.count("ceiling") == 1, seq
+    assert seq[seq.index("ceiling") :] == ["ceiling", "lip", "cliff", "bottom"], seq
+    turns = [e.detail["engage"] for e in log.events if e.kind == "ceiling_turn"]
+    assert turns == [True, False], turns  # one turn under the ceiling, reverted at the lip
     # the heading under the ceiling is the transect heading + 180°
     ceil = log.behaviour == "ceiling"
     psi = np.degrees(log.true_pose[ceil, 3])
     assert np.median(np.abs(((psi - m.transect.heading_deg) + 180) % 360 - 180)) > 170
+    # the ceiling (upper arm's underside, 12 m) is left at its lip (north −4 m), past it
+    lip = log.true_pose[(log.behaviour == "lip") & follow]
+    assert lip[:, 0].max() < -4.0 and lip[:, 2].min() < 12.0, lip[[0, -1]]
+    # the face is climbed south of the lip and the top (10 m, north −4…4 m) followed above it
+    up = log.true_pose[(log.behaviour == "cliff") & follow & (log.true_pose[:, 2] < 12.0)]
+    assert up[:, 0].max() < -4.0 and up[:, 2].min() < 10.0
+    top = log.true_pose[(log.behaviour == "bottom") & follow & (log.true_pose[:, 2] < 10.0)]
+    assert top[:, 0].min() < -3.0 and top[:, 0].max() > 2.0, top[[0, -1]]
+    assert np.all(top[:, 2] > 7.0) and np.all(top[:, 2] < 9.6)
+    assert res.max_true_error_m < 4.0 and res.rms_true_error_m < 0.85, res
+    assert res.min_clearance_m > 0.1, res
 
 
 def test_determinism_full_mission(repo, tmp_path):

@@ -83,6 +83,21 @@ class VerticalConfig:
         1.0,
         doc="nearest rule: the region the active behaviour moves towards (bottom → cliff ahead, cliff → ceiling above, ceiling → cliff ahead) takes over as soon as it detects a profile closer than δv plus this, whatever its fit's slope (a step no taller than δv shows its top in the cliff region and fits steep; a ceiling's corner with the wall fits steep)",
     )
+    edge_on_level_m: float = field(
+        0.7,
+        doc="nearest rule: a cliff fit ahead of the bottom (ceiling) behaviour whose cells lie wholly more than this below (above) the vehicle is the followed profile seen edge-on (the vehicle is closer to it than the cliff region's half-height), not a wall or a step, and takes no hand-over",
+        ge=0.0,
+    )
+    lip_clear_m: float = field(
+        0.5,
+        doc="after leaving a ceiling at its lip the vehicle rises (searching for the face above the lip) and ignores the ceiling region until it is this far above the ceiling's depth or follows a bottom",
+        ge=0.0,
+    )
+    lip_backoff_mps: float = field(
+        0.15,
+        doc="surge speed backwards while rising round a ceiling's lip (keeps the hull off the lip while the face above it is not yet measurable)",
+        ge=0.0,
+    )
 
 
 @dataclass(frozen=True)

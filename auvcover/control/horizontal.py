@@ -51,6 +51,7 @@ class EstimateLike(Protocol):
     """What the followers read of a :class:`~auvcover.estimation.ProfileEstimate`."""
 
     a: float
+    b: float
     d: float
     detected: bool
     t_newest: float

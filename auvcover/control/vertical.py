@@ -31,10 +31,26 @@ region receives fresh cells each sweep, and stalls in the corner; read as "the p
 appeared last" (onset) it misses a ceiling that was in view long before it came close. The
 profile the vehicle runs into is the closest one, so the default engages the nearest.
 
+**(choice)** The hand-over to a cliff ahead of the bottom (ceiling) behaviour is refused when
+the cliff region's cells lie wholly more than ``edge_on_level_m`` below (above) the vehicle:
+that is the followed surface itself, entering the cliff region because the vehicle is closer
+to it than the region's half-height H/2 + m (on the top of an object whose d̂ reads long at
+its edge, under a ceiling), while a wall or a step's face ahead spans the vehicle's level.
+
 Ceiling turn: when ``ceiling`` becomes the selected behaviour the vehicle stops and turns
 180° (``turn180``), then follows the ceiling forward; when the ceiling is no longer selected
 it turns back (``turn180`` again) to the transect heading. During a turn the multiplexer is
 frozen.
+
+Ceiling lip (paper §7.1, Fig. 19/20: the C object is followed round its upper arm and over
+its top): when the ceiling is left for anything but a cliff ahead, it ended at a lip. After
+reverting the turn the vehicle faces the lip's front face, which lies above it, between the
+ceiling's depth and the top. **(choice)** Below the ceiling's depth the cliff region mixes
+that face with the ceiling's underside (its d̂ reads long and would advance the vehicle into
+the lip), so the follower first rises (``lip``: w = −V, backing away at
+``lip_backoff_mps``, no behaviour selected) until ``lip_clear_m`` above the ceiling's depth
+(its last d̂ while followed); then the multiplexer runs without the ceiling region (it still
+sees the lip's underside from outside) until the bottom behaviour engages on the top.
 """
 
 from __future__ import annotations
@@ -57,6 +73,8 @@ REGIONS = ("bottom", "cliff", "ceiling")
 ADVANCES_INTO = {"search": "cliff", "bottom": "cliff", "cliff": "ceiling", "ceiling": "cliff"}
 #: tie-break order when detection onsets and newest cells are equal
 _PRIORITY = {"cliff": 0, "ceiling": 1, "bottom": 2}
+#: |a| of a cliff fit x = a·z + b below which its centroid height is not computed (a wall)
+_VERTICAL_FIT = 1e-9
 
 
 def select_behaviour(
@@ -67,6 +85,7 @@ def select_behaviour(
     current: str = "search",
     hysteresis_m: float = 0.0,
     ahead_m: float = -math.inf,
+    edge_on_level_m: float = math.inf,
 ) -> str:
     """The multiplexer: ``"search"`` when no region detects, else the winning region's name.
 
@@ -82,6 +101,9 @@ def select_behaviour(
         (:data:`ADVANCES_INTO`) wins as soon as it detects a profile closer than this [m],
         whatever its slope (δv + ``handover_m``); otherwise the current behaviour keeps
         control while its own profile is closer than this (a cliff even with a steep fit).
+    edge_on_level_m : ``"nearest"`` rule: a cliff fit ahead of the bottom (ceiling) behaviour
+        whose cells lie wholly more than this [m] below (above) the vehicle is the followed
+        profile seen edge-on, not a cliff: no hand-over.
     """
     if rule == "nearest":
         cands = {
@@ -93,7 +115,12 @@ def select_behaviour(
         }
         nxt = ADVANCES_INTO.get(current)
         ahead = estimates.get(nxt) if nxt is not None else None
-        if ahead is not None and ahead.detected and float(ahead.d) < ahead_m:
+        if (
+            ahead is not None
+            and ahead.detected
+            and float(ahead.d) < ahead_m
+            and not _own_profile_edge_on(current, ahead, edge_on_level_m)
+        ):
             return nxt
         if cands.get(current, math.inf) < ahead_m:
             return current  # still close to its own profile: no reason to hand over
@@ -117,6 +144,23 @@ def select_behaviour(
     return best
 
 
+def _own_profile_edge_on(current: str, ahead: EstimateLike, level_m: float) -> bool:
+    """True when the cliff fit ahead of ``bottom``/``ceiling`` is the followed profile itself,
+    seen edge-on: the vehicle is closer to it than the cliff region's half-height, so the
+    followed surface enters the cliff region, its cells lying wholly more than ``level_m`` [m]
+    below (bottom) or above (ceiling) the vehicle. A wall or a step's face ahead spans the
+    vehicle's level. d̂ is the fit x = a·z + b evaluated at z = 0 when the cells span it, else
+    at the nearest end of their span, so (d̂ − b)/a is 0 or that end's height; a vertical fit
+    (a = 0) is a wall."""
+    if current not in ("bottom", "ceiling"):
+        return False
+    a = float(ahead.a)
+    if not abs(a) > _VERTICAL_FIT:
+        return False  # also NaN
+    z_near = (float(ahead.d) - float(ahead.b)) / a
+    return (z_near if current == "bottom" else -z_near) > level_m
+
+
 class VerticalFollower:
     """The §4.2 module; see the module docstring for the rules.
 
@@ -129,8 +173,10 @@ class VerticalFollower:
 
     Attributes
     ----------
-    behaviour : ``search``, ``bottom``, ``cliff``, ``ceiling`` or ``turn180``.
+    behaviour : ``search``, ``bottom``, ``cliff``, ``ceiling``, ``turn180`` or ``lip``.
     flipped : True while the heading is the transect heading + 180° (ceiling following).
+    lip_depth : depth [m] of the ceiling being rounded at its lip, None otherwise.
+    lip_rising : True while rising round that lip (``lip``).
     events : ``(kind, detail)`` list, drained by the caller.
     """
 
@@ -161,6 +207,9 @@ class VerticalFollower:
         self.slope = float("nan")
         self._onset: dict[str, float] = {}
         self._search_depth: float | None = None
+        self._ceiling_depth = float("nan")
+        self.lip_depth: float | None = None
+        self.lip_rising = False
 
     @property
     def heading_ref(self) -> float:
@@ -198,6 +247,24 @@ class VerticalFollower:
             self._onset = {
                 n: (t if (n == "ceiling" or not self.flipped) else -math.inf) for n in self._onset
             }
+        if self.lip_depth is not None:
+            if self.lip_rising and depth_m < self.lip_depth - self.cfg.lip_clear_m:
+                self.lip_rising = False
+                self.events.append(("lip_risen", {"depth_m": round(depth_m, 3)}))
+            elif not self.lip_rising and self.active == "bottom":
+                self.lip_depth = None
+                self.events.append(("lip_end", {"depth_m": round(depth_m, 3)}))
+        if self.lip_depth is not None and self.lip_rising:
+            # below the ceiling's depth the cliff region mixes the face above the lip with the
+            # ceiling's underside (its mean reads long): rise backing away, no behaviour
+            self.behaviour = self.active = "lip"
+            self.error_m = self.slope = float("nan")
+            r = heading_rate(self.heading_ref, psi, self._heading_kp, self._turn_rate)
+            return Setpoint(-self.cfg.lip_backoff_mps, 0.0, -self.cfg.advance_speed_mps, r, "lip")
+        if self.lip_depth is not None:
+            # the ceiling region sees the lip just left from outside: no candidate until the
+            # vehicle follows the top of the object
+            estimates = {n: e for n, e in estimates.items() if n != "ceiling"}
         chosen = select_behaviour(
             estimates,
             self._onset,
@@ -206,9 +273,15 @@ class VerticalFollower:
             self.active,
             self.cfg.mux_hysteresis_m,
             self.offset_m + self.cfg.handover_m,
+            self.cfg.edge_on_level_m,
         )
         if (chosen == "ceiling") != self.flipped:
             self.flipped = chosen == "ceiling"
+            if not self.flipped and chosen != "cliff" and math.isfinite(self._ceiling_depth):
+                # the ceiling ended (its lip) with no wall ahead: round the lip upwards
+                self.lip_depth = self._ceiling_depth
+                self.lip_rising = True
+                self.events.append(("lip", {"ceiling_depth_m": round(self._ceiling_depth, 3)}))
             self.turning = True
             self.behaviour = "turn180"
             self.events.append(("ceiling_turn", {"engage": self.flipped}))
@@ -241,6 +314,8 @@ class VerticalFollower:
             # cliff region, a corner in the ceiling region): move square to the region
             a = 0.0
         err = float(est.d) - self.offset_m
+        if chosen == "ceiling":
+            self._ceiling_depth = depth_m - float(est.d)
         self.error_m = -err  # δv − d̂, like e_hf
         self.slope = math.atan(a)
         n = math.sqrt(1.0 + a * a)

@@ -121,7 +121,7 @@ class Executor(ABC):
     state : one of :data:`STATES`.
     behaviour : name of the active behaviour (``dive``, ``transit``, ``approach``,
         ``follow``, ``turn90``, ``recovery``, ``bottom``, ``cliff``, ``ceiling``, ``search``,
-        ``turn180``, ``surface``, ``done``).
+        ``turn180``, ``lip``, ``surface``, ``done``).
     loop_index : index in ``plan.loops`` (-1 outside loops); lap : lap being flown.
     plane : following plane, ``"horizontal"`` or ``"vertical"`` (sonar and true distance).
     offset_m, d_est_m, e_hf_m, slope_rad : δ in force and the active region's d̂, δ − d̂ and

@@ -22,6 +22,7 @@ class Est:
 
     a: float = 0.0
     d: float = 5.0
+    b: float = float("nan")
     detected: bool = True
     t_newest: float = 0.0
 
@@ -202,6 +203,60 @@ def test_multiplexer_rules():
     assert (
         select_behaviour({"bottom": NONE, "cliff": NONE, "ceiling": NONE}, {}, "onset") == "search"
     )
+
+
+def test_multiplexer_refuses_the_followed_profile_seen_edge_on():
+    # bottom followed too close: the top enters the cliff region, cells 1.0–1.5 m below the
+    # vehicle (fit x = a·z + b evaluated at the nearest end z = 1.0: d̂ = b + a)
+    edge = Est(d=2.6, a=-4.0, b=6.6)
+    ests = {"bottom": Est(d=1.4), "cliff": edge}
+    kw = {"current": "bottom", "ahead_m": 3.0, "max_slope": 1.2, "hysteresis_m": 0.3}
+    assert select_behaviour(ests, {}, "nearest", edge_on_level_m=0.7, **kw) == "bottom"
+    assert select_behaviour(ests, {}, "nearest", edge_on_level_m=1.1, **kw) == "cliff"
+    # a step's face ahead spans the vehicle's level (d̂ = b): hand-over
+    step = {"bottom": Est(d=2.0), "cliff": Est(d=2.9, a=-3.0, b=2.9)}
+    assert select_behaviour(step, {}, "nearest", edge_on_level_m=0.7, **kw) == "cliff"
+    # under a ceiling the same rule, mirrored: cells above the vehicle
+    kw["current"] = "ceiling"
+    ceil = {"ceiling": Est(d=1.5), "cliff": Est(d=1.3, a=1.1, b=2.5)}  # nearest end z = −1.09
+    assert select_behaviour(ceil, {}, "nearest", edge_on_level_m=0.7, **kw) == "ceiling"
+    ceil["cliff"] = Est(d=1.3, a=-1.1, b=2.5)  # cells below the vehicle: a wall's foot
+    assert select_behaviour(ceil, {}, "nearest", edge_on_level_m=0.7, **kw) == "cliff"
+
+
+def test_ceiling_lip_rise_then_cliff_then_top():
+    v = _vert(turn_rate_degps=90.0, lip_clear_m=0.5, lip_backoff_mps=0.15)
+    psi, dt, t, depth = 0.0, 0.1, 0.0, 14.0
+    v.step({"cliff": Est(d=2.0)}, psi, depth, dt, t)
+
+    def fly(ests, n=100):
+        nonlocal psi, t
+        for _ in range(n):
+            t += dt
+            sp = v.step(ests, psi, depth, dt, t)
+            psi = wrap_angle(psi + dt * sp.r)
+        return sp
+
+    fly({"ceiling": Est(d=2.0)}, 40)  # turn, then follow the ceiling at 12 m
+    assert v.behaviour == "ceiling" and v.flipped
+    # the ceiling ends (its region now sees the lip's face steep); the floor 4 m below
+    lip_view = {"ceiling": Est(d=1.8, a=3.0), "bottom": Est(d=4.0)}
+    fly(lip_view, 40)
+    assert not v.flipped and v.lip_depth == pytest.approx(12.0) and v.lip_rising
+    sp = fly({**lip_view, "ceiling": Est(d=1.2), "cliff": Est(d=3.5, a=0.5)}, 1)
+    # below the ceiling's depth: rise backing away; neither ceiling, bottom nor cliff engage
+    assert v.behaviour == "lip" and sp.w == pytest.approx(-0.3) and sp.u == pytest.approx(-0.15)
+    depth = 11.4  # risen more than 0.5 m above the ceiling: the face above the lip is followed
+    sp = fly({"ceiling": Est(d=1.0), "cliff": Est(d=2.0), "bottom": Est(d=4.0)}, 1)
+    assert v.behaviour == "cliff" and not v.lip_rising and sp.w < 0 and not v.flipped
+    # the ceiling region (the lip's underside from outside) is ignored until on the top
+    fly({"ceiling": Est(d=1.0), "cliff": Est(d=2.0)}, 5)
+    assert v.behaviour == "cliff" and not v.flipped
+    depth = 8.0
+    fly({"bottom": Est(d=2.0)}, 2)
+    assert v.behaviour == "bottom" and v.lip_depth is None
+    kinds = [k for k, _ in v.events]
+    assert kinds.count("ceiling_turn") == 2 and "lip" in kinds and kinds[-1] == "lip_end"
 
 
 def _vert(**kw):
