@@ -1,5 +1,6 @@
 # Vertical profile following of the C-shaped object (paper §7.1), δv = 2 m: a transect heading
-# north into the C (it opens to the south): bottom, cliff (back wall), ceiling with the 180° turn.
+# north into the C (it opens to the south): bottom, cliff (back wall), ceiling with the 180° turn
+# out to the lip, the turn reverted, the upper arm's front face (cliff) and its top (bottom).
 schema: auvcover/mission/1
 name: c_object
 type: transect
@@ -81,7 +82,7 @@ mapping:
 estimation:
   min_points: 6
   update_period_s: 0.3
-  reach_factor: 2.0
+  reach_factor: 1.5  # regions reach 3 m: on the 2 m-thick upper arm the 4 m default reaches its underside, mapped under the ceiling, and d̂ of the top reads long
   lateral_margin_m: 1.0
   out_of_plane_margin_m: 0.5
 control:

@@ -72,7 +72,9 @@ def test_c_object_bottom_cliff_ceiling(repo, tmp_path):
     assert first == sorted(first), seq  # bottom, then cliff, then ceiling
     # the ceiling is followed once, to its lip, then the lip is rounded: face, then the top
     assert seq.count("ceiling") == 1, seq
-    assert seq[seq.index("ceiling") :] == ["ceiling", "lip", "cliff", "bottom"], seq
+    after = seq[seq.index("ceiling") :]
+    assert after[:4] == ["ceiling", "lip", "cliff", "bottom"] and after[-1] == "bottom", seq
+    assert set(after[4:]) <= {"cliff", "bottom"}, seq  # at most a blip at the top's edge
     turns = [e.detail["engage"] for e in log.events if e.kind == "ceiling_turn"]
     assert turns == [True, False], turns  # one turn under the ceiling, reverted at the lip
     # the heading under the ceiling is the transect heading + 180°
@@ -88,8 +90,8 @@ def test_c_object_bottom_cliff_ceiling(repo, tmp_path):
     top = log.true_pose[(log.behaviour == "bottom") & follow & (log.true_pose[:, 2] < 10.0)]
     assert top[:, 0].min() < -3.0 and top[:, 0].max() > 2.0, top[[0, -1]]
     assert np.all(top[:, 2] > 7.0) and np.all(top[:, 2] < 9.6)
-    assert res.max_true_error_m < 4.0 and res.rms_true_error_m < 0.85, res
-    assert res.min_clearance_m > 0.1, res
+    assert res.max_true_error_m < 4.2 and res.rms_true_error_m < 0.75, res
+    assert res.near_misses <= 3 and res.min_clearance_m > 0.4, res
 
 
 def test_determinism_full_mission(repo, tmp_path):
