@@ -8,7 +8,7 @@ term alone is bounded by the output limit. Plain floats, no numpy: this runs eve
 
 from __future__ import annotations
 
-import math
+from ..angles import wrap_angle
 
 __all__ = ["PI", "clamp", "wrap_angle"]
 
@@ -16,11 +16,6 @@ __all__ = ["PI", "clamp", "wrap_angle"]
 def clamp(x: float, lo: float, hi: float) -> float:
     """``x`` limited to ``[lo, hi]``."""
     return lo if x < lo else hi if x > hi else x
-
-
-def wrap_angle(a: float) -> float:
-    """Angle [rad] wrapped to ``[-π, π)``."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 class PI:

@@ -21,14 +21,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..angles import wrap_angle
 from .config import CurrentConfig, VehicleConfig
 
 __all__ = ["VehicleState", "Vehicle", "Current", "wrap_angle"]
-
-
-def wrap_angle(a: float) -> float:
-    """Wrap an angle to [-pi, pi) [rad]."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 @dataclass
