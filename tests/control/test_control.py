@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 import pytest
@@ -14,18 +13,7 @@ from auvcover.control.horizontal import FOLLOW, RECOVERY, TURN90, HorizontalFoll
 from auvcover.control.pi import PI, wrap_angle
 from auvcover.control.setpoint import Setpoint, merge_setpoints
 from auvcover.control.vertical import VerticalFollower, select_behaviour
-
-
-@dataclass(frozen=True)
-class Est:
-    """Synthetic estimate with the fields the followers read (ProfileEstimate protocol)."""
-
-    a: float = 0.0
-    d: float = 5.0
-    b: float = float("nan")
-    detected: bool = True
-    t_newest: float = 0.0
-
+from auvcover.testing import estimate as Est
 
 NONE = Est(detected=False, d=float("nan"), a=float("nan"))
 

@@ -3,19 +3,15 @@ count, and the stopping-distance lead (``turn_lead_s``)."""
 
 from __future__ import annotations
 
+import functools
 import math
-from dataclasses import dataclass
 
 from auvcover.control.config import HorizontalConfig
 from auvcover.control.horizontal import FOLLOW, TURN90, HorizontalFollower
+from auvcover.testing import estimate
 
-
-@dataclass(frozen=True)
-class Est:
-    a: float = 0.0
-    d: float = 1.5
-    detected: bool = True
-    t_newest: float = 0.0
+# estimates at the pool's δh 1.5 m
+Est = functools.partial(estimate, d=1.5)
 
 
 NONE = Est(detected=False, d=float("nan"), a=float("nan"))

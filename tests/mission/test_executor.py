@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -11,14 +11,7 @@ import pytest
 from auvcover.mission.executor import CoverageExecutor, TransectExecutor
 from auvcover.mission.schema import ExecutorConfig, Mission, TransectConfig
 from auvcover.planning.types import CoveragePlan, Loop, PlanParams, Transit
-
-
-@dataclass(frozen=True)
-class Est:
-    a: float = 0.0
-    d: float = 5.0
-    detected: bool = True
-    t_newest: float = 0.0
+from auvcover.testing import estimate as Est
 
 
 def _circle_mission(radius_path: float = 15.0, laps: int = 1, **ex) -> Mission:
