@@ -82,9 +82,11 @@ mapping:
 estimation:
   min_points: 6
   update_period_s: 0.3
-  reach_factor: 1.5  # regions reach 3 m: on the 2 m-thick upper arm the 4 m default reaches its underside, mapped under the ceiling, and d̂ of the top reads long
+  reach_factor: 2.0
   lateral_margin_m: 1.0
   out_of_plane_margin_m: 0.5
+  surface_tolerance_m: 0.4
+  surface_strip_m: 0.5
 control:
   horizontal:
     offset_m: 5.0

@@ -85,6 +85,8 @@ estimation:
   reach_factor: 2.0
   lateral_margin_m: 0.5
   out_of_plane_margin_m: 0.5
+  surface_tolerance_m: 0.4
+  surface_strip_m: 0.5
 control:
   horizontal:
     offset_m: 3.0

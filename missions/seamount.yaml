@@ -86,6 +86,8 @@ estimation:
   reach_factor: 2.0
   lateral_margin_m: 1.0
   out_of_plane_margin_m: 0.5
+  surface_tolerance_m: 0.4
+  surface_strip_m: 0.5
 control:
   horizontal:
     offset_m: 5.0
@@ -118,6 +120,10 @@ control:
     mux_rule: nearest
     mux_hysteresis_m: 0.3
     handover_m: 1.0
+    edge_on_level_m: 0.7
+    lip_clear_m: 0.5
+    lip_min_follow_s: 5.0
+    lip_backoff_mps: 0.15
   depth:
     kp: 0.5
     ki: 0.02

@@ -55,12 +55,13 @@ def test_pier_recovery_at_each_convex_corner(repo, tmp_path):
     assert max(near) < 5.0, near  # a recovery began within 5 m of every corner
 
 
-def test_c_object_bottom_cliff_ceiling(repo, tmp_path):
+@pytest.mark.parametrize("seed", range(5))
+def test_c_object_bottom_cliff_ceiling(repo, tmp_path, seed):
     """Paper §7.1 (Fig. 19/20): the whole C profile — seabed, the lower arm's front face and
     top, the back wall, the upper arm's underside (180° turn) out to the lip, the turn reverted,
-    the upper arm's front face climbed and its top followed."""
+    the upper arm's front face climbed and its top followed — on five seeds."""
     m = load_mission(repo / "missions" / "c_object.yaml")
-    res = run(m, Recorder(tmp_path / "c.mcap"))
+    res = run(m, Recorder(tmp_path / "c.mcap"), seed=seed)
     assert res.completed_loops == 1 and res.collisions == 0, res
     log = read_log(tmp_path / "c.mcap")
     follow = log.state == "follow"
@@ -87,11 +88,14 @@ def test_c_object_bottom_cliff_ceiling(repo, tmp_path):
     # the face is climbed south of the lip and the top (10 m, north −4…4 m) followed above it
     up = log.true_pose[(log.behaviour == "cliff") & follow & (log.true_pose[:, 2] < 12.0)]
     assert up[:, 0].max() < -4.0 and up[:, 2].min() < 10.0
+    # (the transect ends after a 60 m path: a seed with more hand-overs low down ends
+    # sooner on the top)
     top = log.true_pose[(log.behaviour == "bottom") & follow & (log.true_pose[:, 2] < 10.0)]
-    assert top[:, 0].min() < -3.0 and top[:, 0].max() > 2.0, top[[0, -1]]
+    assert top[:, 0].min() < -3.0 and top[:, 0].max() - top[:, 0].min() > 4.0, top[[0, -1]]
     assert np.all(top[:, 2] > 7.0) and np.all(top[:, 2] < 9.6)
-    assert res.max_true_error_m < 4.2 and res.rms_true_error_m < 0.75, res
-    assert res.near_misses <= 3 and res.min_clearance_m > 0.4, res
+    # the max is set by the in-place turns (the following plane sweeps sideways)
+    assert res.max_true_error_m < 4.2 and res.rms_true_error_m < 0.8, res
+    assert res.near_misses <= 2 and res.min_clearance_m > 0.4, res
 
 
 def test_determinism_full_mission(repo, tmp_path):

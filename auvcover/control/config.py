@@ -93,6 +93,11 @@ class VerticalConfig:
         doc="after leaving a ceiling at its lip the vehicle rises (searching for the face above the lip) and ignores the ceiling region until it is this far above the ceiling's depth or follows a bottom",
         ge=0.0,
     )
+    lip_min_follow_s: float = field(
+        5.0,
+        doc="a ceiling left after being followed for less than this is no lip (a misdetection in a corner): the 180° turn is reverted without rising round it",
+        ge=0.0,
+    )
     lip_backoff_mps: float = field(
         0.15,
         doc="surge speed backwards while rising round a ceiling's lip (keeps the hull off the lip while the face above it is not yet measurable)",

@@ -208,6 +208,8 @@ class VerticalFollower:
         self._onset: dict[str, float] = {}
         self._search_depth: float | None = None
         self._ceiling_depth = float("nan")
+        #: time the ceiling being followed was first followed (after the turn)
+        self._ceiling_since = math.inf
         self.lip_depth: float | None = None
         self.lip_rising = False
 
@@ -277,11 +279,20 @@ class VerticalFollower:
         )
         if (chosen == "ceiling") != self.flipped:
             self.flipped = chosen == "ceiling"
-            if not self.flipped and chosen != "cliff" and math.isfinite(self._ceiling_depth):
+            followed = t - self._ceiling_since >= self.cfg.lip_min_follow_s
+            if (
+                not self.flipped
+                and chosen != "cliff"
+                and math.isfinite(self._ceiling_depth)
+                and followed
+            ):
                 # the ceiling ended (its lip) with no wall ahead: round the lip upwards
                 self.lip_depth = self._ceiling_depth
                 self.lip_rising = True
                 self.events.append(("lip", {"ceiling_depth_m": round(self._ceiling_depth, 3)}))
+            if self.flipped:  # a new ceiling: its depth and follow time start afresh
+                self._ceiling_depth = float("nan")
+                self._ceiling_since = math.inf
             self.turning = True
             self.behaviour = "turn180"
             self.events.append(("ceiling_turn", {"engage": self.flipped}))
@@ -315,7 +326,13 @@ class VerticalFollower:
             a = 0.0
         err = float(est.d) - self.offset_m
         if chosen == "ceiling":
-            self._ceiling_depth = depth_m - float(est.d)
+            # the lip's depth: the shallowest ceiling depth measured while following it (its
+            # last d̂ mixes the lip's edge; rising clear of every point followed is safe)
+            if not math.isfinite(self._ceiling_depth):
+                self._ceiling_since = t
+                self._ceiling_depth = depth_m - float(est.d)
+            else:
+                self._ceiling_depth = min(self._ceiling_depth, depth_m - float(est.d))
         self.error_m = -err  # δv − d̂, like e_hf
         self.slope = math.atan(a)
         n = math.sqrt(1.0 + a * a)

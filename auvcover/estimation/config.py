@@ -11,6 +11,8 @@ __all__ = ["EstimationConfig"]
 
 @dataclass(frozen=True)
 class EstimationConfig:
+    """Profile estimation: regions of interest, nearest-surface filter, line fit (METHOD.md §3.2)."""
+
     min_points: int = field(6, doc="occupied cells a region needs to detect a profile", ge=2)
     update_period_s: float = field(0.3, doc="time between profile estimates", gt=0.0)
     reach_factor: float = field(2.0, doc="regions extend this many offsets δ from the hull", gt=0.0)
@@ -21,4 +23,14 @@ class EstimationConfig:
         0.5,
         doc="regions extend this far beyond the hull across the scanned plane (up/down in horizontal mode, port/starboard in vertical mode)",
         ge=0.0,
+    )
+    surface_tolerance_m: float = field(
+        0.4,
+        doc="vertical mode: a region keeps only the nearest surface; occupied cells more than this behind the nearest surface of their strip along the profile are dropped (a strip's surface: its nearest cell with another within this distance behind it, else its nearest cell). They are old cells of a surface now hidden behind another, e.g. an overhang's underside seen from its top; the sonar cannot see through rock. 0 keeps every cell. Horizontal mode keeps every cell: the flanks of a rough 2.5-D structure are legitimately deep along a strip",
+        ge=0.0,
+    )
+    surface_strip_m: float = field(
+        0.5,
+        doc="width of the strips along the profile in which the nearest surface is found",
+        gt=0.0,
     )

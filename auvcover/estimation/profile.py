@@ -258,9 +258,47 @@ class ProfileEstimator:
         self._lo, self._hi = los.min(axis=0), his.max(axis=0)
         self._los, self._his = los, his
         self._iu = [REGION_AXES[name][0] for name in self.boxes]
+        self._iv = [REGION_AXES[name][1] for name in self.boxes]
+        self._sign = [REGION_AXES[name][2] for name in self.boxes]
         self._bounds = np.concatenate([los, -his], axis=1)  # (R, 6): p >= lo and -p >= -hi
+        # the nearest-surface filter is a vertical-mode tool (see EstimationConfig)
+        self._surface_filter = mode == "vertical" and cfg.surface_tolerance_m > 0.0
         self._t_last = -math.inf
         self.last: dict[str, ProfileEstimate] = {}
+
+    def _nearest_surface(self, pts: np.ndarray, inside: np.ndarray, r: int) -> None:
+        """Clear, in the mask ``inside`` (n,) of region ``r``, the cells behind the nearest
+        surface.
+
+        The region is cut into ``surface_strip_m`` strips along the profile (its
+        independent axis u); distances are along its normal axis. A strip's surface is its
+        nearest cell that has another cell within ``surface_tolerance_m`` behind it (a lone
+        cell in front, an outlier, is no surface: it must not hide the cells of the real
+        one), else its nearest cell; the cells more than ``surface_tolerance_m`` behind it
+        are dropped: an overhang's underside mapped earlier from below, a wall seen over
+        the edge of the step being climbed. The vehicle follows the profile it would run
+        into.
+        """
+        idx = np.flatnonzero(inside)
+        if idx.size < self.cfg.min_points:
+            return
+        tol = self.cfg.surface_tolerance_m
+        v = pts[idx, self._iv[r]]
+        if self._sign[r] < 0.0:
+            v = -v
+        strip = np.floor(pts[idx, self._iu[r]] * (1.0 / self.cfg.surface_strip_m))
+        order = np.lexsort((v, strip))
+        vs, ss = v[order], strip[order]
+        # each strip's nearest cell, then its nearest cell with another within tol behind it
+        head = np.flatnonzero(np.concatenate(([True], ss[1:] != ss[:-1])))
+        limit = vs[head] + tol
+        pair = np.flatnonzero((ss[1:] == ss[:-1]) & (vs[1:] - vs[:-1] <= tol))
+        if pair.size:
+            keys, first = np.unique(ss[pair], return_index=True)
+            limit[np.searchsorted(ss[head], keys)] = vs[pair[first]] + tol
+        far = vs > np.repeat(limit, np.diff(np.append(head, len(ss))))
+        if far.any():
+            inside[idx[order[far]]] = False
 
     def update(self, local_map: LocalMap, eta: np.ndarray, t: float) -> dict[str, ProfileEstimate]:
         """Estimates of every region, recomputed when ``update_period_s`` has elapsed.
@@ -296,6 +334,9 @@ class ProfileEstimator:
             q[:, 3] = 1.0
             signed = np.concatenate([pts, -pts], axis=1)
             inside = (signed[None] >= self._bounds[:, None]).all(axis=2)
+            if self._surface_filter:
+                for r in range(len(self._iu)):
+                    self._nearest_surface(pts, inside[r], r)
             sums = (inside @ (q[:, _F1] * q[:, _F2])).tolist()
             # newest time and the span of the independent coordinate, per region
             u = q[:, self._iu].T  # (R, n)

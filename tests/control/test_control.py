@@ -225,11 +225,13 @@ def test_ceiling_lip_rise_then_cliff_then_top():
             psi = wrap_angle(psi + dt * sp.r)
         return sp
 
-    fly({"ceiling": Est(d=2.0)}, 40)  # turn, then follow the ceiling at 12 m
+    fly({"ceiling": Est(d=2.0)}, 60)  # turn (2 s), then follow the ceiling at 12 m
+    fly({"ceiling": Est(d=1.7)}, 40)  # its last d̂ mixes the lip's edge: reads short
     assert v.behaviour == "ceiling" and v.flipped
     # the ceiling ends (its region now sees the lip's face steep); the floor 4 m below
     lip_view = {"ceiling": Est(d=1.8, a=3.0), "bottom": Est(d=4.0)}
     fly(lip_view, 40)
+    # the lip's depth is the shallowest ceiling depth followed (14 − 2), not the last (12.3)
     assert not v.flipped and v.lip_depth == pytest.approx(12.0) and v.lip_rising
     sp = fly({**lip_view, "ceiling": Est(d=1.2), "cliff": Est(d=3.5, a=0.5)}, 1)
     # below the ceiling's depth: rise backing away; neither ceiling, bottom nor cliff engage
@@ -245,6 +247,22 @@ def test_ceiling_lip_rise_then_cliff_then_top():
     assert v.behaviour == "bottom" and v.lip_depth is None
     kinds = [k for k, _ in v.events]
     assert kinds.count("ceiling_turn") == 2 and "lip" in kinds and kinds[-1] == "lip_end"
+
+
+def test_ceiling_left_after_a_short_follow_is_no_lip():
+    """A ceiling dropped within ``lip_min_follow_s`` of being followed (a misdetection in a
+    corner) reverts the turn without rising round a lip."""
+    v = _vert(turn_rate_degps=90.0, lip_min_follow_s=5.0)
+    psi, t = 0.0, 0.0
+    v.step({"cliff": Est(d=2.0)}, psi, 14.0, 0.1, t)
+    for ests, n in (({"ceiling": Est(d=2.0)}, 40), ({"bottom": Est(d=3.0)}, 1)):
+        for _ in range(n):
+            t += 0.1
+            sp = v.step(ests, psi, 14.0, 0.1, t)
+            psi = wrap_angle(psi + 0.1 * sp.r)
+    kinds = [k for k, _ in v.events]
+    assert kinds.count("ceiling_turn") == 2 and "lip" not in kinds
+    assert v.lip_depth is None and not v.flipped and v.behaviour == "turn180"
 
 
 def _vert(**kw):

@@ -180,3 +180,41 @@ def test_same_seed_same_beams_map_and_estimates():
     assert e1 == e2 or all(str(a[k]) == str(b[k]) for a, b in zip(e1, e2, strict=True) for k in a)
     assert not np.array_equal(r1, r3, equal_nan=True)
     assert e1[-1]["bottom"].detected and e1[-1]["ceiling"].detected
+
+
+class _Cells:
+    """A map stand-in: the same body-frame cells for every box query (pose = origin)."""
+
+    def __init__(self, pts):
+        self.pts = np.asarray(pts, dtype=float)
+
+    def cells_in_box(self, eta, lo, hi):
+        inside = np.all((self.pts >= lo) & (self.pts <= hi), axis=1)
+        return self.pts[inside], np.zeros(int(inside.sum()))
+
+
+def _ledge_top_cells():
+    """A ledge's top 2 m below the vehicle, its underside (mapped earlier, from below) 3.8 m
+    below, and one outlier 1 m below: bottom-region cells every 0.2 m along x."""
+    x = np.arange(-2.0, 2.01, 0.2)
+    top = np.column_stack([x, np.zeros_like(x), np.full_like(x, 2.0)])
+    under = np.column_stack([x, np.zeros_like(x), np.full_like(x, 3.8)])
+    return np.vstack([top, under, [[0.3, 0.0, 1.0]]])
+
+
+def test_nearest_surface_filter_drops_a_hidden_underside_not_the_surface():
+    """Vertical mode: the cells of a surface hidden behind the nearest one (an overhang's
+    underside seen from its top) are dropped; a lone outlier in front does not hide the
+    real surface."""
+    cells = _Cells(_ledge_top_cells())
+    eta = np.zeros(4)
+    on = ProfileEstimator("vertical", 2.0, VEH, EST).update(cells, eta, 0.0)["bottom"]
+    off_cfg = EstimationConfig(surface_tolerance_m=0.0)
+    off = ProfileEstimator("vertical", 2.0, VEH, off_cfg).update(cells, eta, 0.0)["bottom"]
+    assert on.detected and abs(on.d - 2.0) < 0.1 and abs(on.a) < 0.05, on
+    assert on.n == 18  # the 17 top cells inside x ∈ ±1.75 m (out of 21) and the outlier
+    assert off.d > 2.6, off  # without the filter the underside pulls d̂ far too long
+    # horizontal mode keeps every cell (rough flanks are legitimately deep along a strip)
+    front = _Cells(_ledge_top_cells()[:, [2, 0, 1]])  # the same cells ahead, along y
+    est = ProfileEstimator("horizontal", 2.0, VEH, EST).update(front, eta, 0.0)["front"]
+    assert est.n == 2 * 15 + 1 and est.d > 2.6, est  # y ∈ ±1.5 m: 15 cells per layer
