@@ -134,6 +134,12 @@ def plan_cmd(
     name: str | None = typer.Option(
         None, "--name", help="Mission name (default: the bathymetry file's stem)."
     ),
+    sets: list[str] | None = typer.Option(
+        None,
+        "--set",
+        help="Set a mission value, KEY=VALUE (repeatable), e.g. sonar.step_deg=0.9; "
+        "a trailing '# reason' is written as a YAML comment on that key.",
+    ),
 ) -> None:
     """Plan Δλ-spaced cross-section loops with ordered start points and write mission.yaml."""
     import numpy as np
@@ -182,6 +188,7 @@ def plan_cmd(
         plot=plot,
         geojson=geojson,
         sonar_max_range_m=sonar_max_range_m,
+        overrides=sets or (),
     )
     cp = res.plan
     if json_out:
@@ -251,6 +258,12 @@ def run_cmd(
     map_out: str | None = typer.Option(
         None, "--map-out", help="Also write the final local OctoMap as .bt (octovis, ROS)."
     ),
+    sets: list[str] | None = typer.Option(
+        None,
+        "--set",
+        help="Override a mission value for this run, KEY=VALUE (repeatable), "
+        "e.g. --set sonar.step_deg=0.9 --set current.gust_mps=0.05.",
+    ),
 ) -> None:
     """Fly a mission in the simulator and record everything to an MCAP log (Foxglove-ready).
 
@@ -262,7 +275,7 @@ def run_cmd(
 
     from .errors import EXIT_ABORTED, MissionError
     from .fileio import check_output_path
-    from .mission.schema import load_mission
+    from .mission.schema import apply_overrides, load_mission
     from .recording import Recorder
     from .sim.runner import run
 
@@ -271,6 +284,8 @@ def run_cmd(
     if seed is not None and seed < 0:
         raise MissionError(f"expected a non-negative seed, got {seed}", where="--seed")
     m = load_mission(mission)
+    if sets:
+        m, _ = apply_overrides(m, sets)
     check_output_path(output, "-o")
     if map_out is not None:
         check_output_path(map_out, "--map-out")

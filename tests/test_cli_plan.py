@@ -203,3 +203,33 @@ def test_console_script_json_stdout_only(tmp_path):
     doc = json.loads(out.stdout)
     assert len(doc["loops"]) == 1 and doc["loops"][0]["closed"] is True
     assert "auvcover plan" in out.stderr  # the table goes to stderr
+
+
+def test_set_writes_validated_values_with_their_reason(tmp_path):
+    out = tmp_path / "m.yaml"
+    args = ["plan", str(REPO / "bathymetry" / "seamount.xyz"), "--levels-m", "33", "-o", str(out)]
+    sets = ["--set", "sonar.step_deg=0.9 # finer sweep", "--set", "executor.laps=2"]
+    res = CliRunner().invoke(app, [*args, "--quiet", *sets])
+    assert res.exit_code == 0, res.output
+    m = load_mission(out)
+    assert m.sonar.step_deg == 0.9 and m.executor.laps == 2 and m.plan.levels_m == (33.0,)
+    assert "  step_deg: 0.9  # finer sweep\n" in out.read_text()
+
+
+@pytest.mark.parametrize(
+    ("item", "needle"),
+    [
+        ("control.horizontal.offst_m=2", "--set control.horizontal.offst_m: unknown key"),
+        ("vehicle.max_surge_mps=-1", "--set vehicle.max_surge_mps: expected a value > 0.0 mps"),
+        ("sonar.plane=diagonal", "--set sonar.plane: expected one of"),
+        ("plan.params.offset_m=2", "the plan comes from the planning options"),
+        ("executor.laps", "expected KEY=VALUE"),
+        ("sonar.step_deg=[1", "--set sonar.step_deg: cannot read the value"),
+    ],
+)
+def test_bad_set_exits_2_before_planning(item, needle, tmp_path):
+    out = tmp_path / "m.yaml"
+    args = ["plan", str(REPO / "bathymetry" / "seamount.xyz"), "--levels-m", "33", "-o", str(out)]
+    res = CliRunner().invoke(app, [*args, "--set", item])
+    assert res.exit_code == 2 and needle in res.output, res.output
+    assert "Traceback" not in res.output and not out.exists()

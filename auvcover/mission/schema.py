@@ -9,6 +9,8 @@ Errors name the file and the YAML key path (``mission.yaml:control.horizontal.of
 from __future__ import annotations
 
 import os
+import re
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -33,6 +35,7 @@ __all__ = [
     "load_mission",
     "mission_to_mapping",
     "dump_mission",
+    "apply_overrides",
     "SECTIONS",
 ]
 
@@ -158,6 +161,12 @@ class Mission:
         return str((self.base_dir / src).resolve())
 
 
+def _check_seed(seed: Any, where: str) -> int:
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise MissionError(f"expected a non-negative integer, got {seed!r}", where=where)
+    return seed
+
+
 def mission_from_mapping(data: Any, *, where: str, base_dir: Path) -> Mission:
     if not isinstance(data, dict):
         raise MissionError("expected a YAML mapping at the top level", where=where)
@@ -173,9 +182,7 @@ def mission_from_mapping(data: Any, *, where: str, base_dir: Path) -> Mission:
     mtype = data.get("type", "coverage")
     if mtype not in ("coverage", "transect"):
         raise MissionError(f"expected coverage or transect, got {mtype!r}", where=f"{where}:type")
-    seed = data.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise MissionError(f"expected a non-negative integer, got {seed!r}", where=f"{where}:seed")
+    seed = _check_seed(data.get("seed", 0), f"{where}:seed")
     origin = data.get("origin", [0.0, 0.0, 0.0])
     try:
         origin_arr = np.asarray(origin, dtype=float).reshape(3)
@@ -266,9 +273,113 @@ def _repr_list(dumper: yaml.SafeDumper, data: list) -> yaml.Node:
 _Dumper.add_representer(list, _repr_list)
 
 
-def dump_mission(m: Mission) -> str:
-    """The YAML text of ``m``."""
-    return yaml.dump(mission_to_mapping(m), Dumper=_Dumper, sort_keys=False, width=120)
+def dump_mission(m: Mission, comments: Mapping[str, str] | None = None) -> str:
+    """The YAML text of ``m``.
+
+    ``comments`` maps dotted key paths (``navigation.gps_max_depth_m``) to a reason written
+    as an end-of-line YAML comment on that key's line (see :func:`apply_overrides`).
+    """
+    text = yaml.dump(mission_to_mapping(m), Dumper=_Dumper, sort_keys=False, width=120)
+    return _add_comments(text, comments) if comments else text
+
+
+_KEY_LINE = re.compile(r"^( *)([A-Za-z_][A-Za-z0-9_]*):(.*)$")
+
+
+def _add_comments(text: str, comments: Mapping[str, str]) -> str:
+    """Append ``# reason`` to the lines of the block-style keys named in ``comments``."""
+    out, stack = [], []  # stack: (indent, key) of the enclosing mappings
+    for line in text.split("\n"):
+        mt = _KEY_LINE.match(line)
+        if mt:
+            indent, key = len(mt.group(1)), mt.group(2)
+            while stack and stack[-1][0] >= indent:
+                stack.pop()
+            path = ".".join([k for _, k in stack] + [key])
+            stack.append((indent, key))
+            reason = comments.get(path)
+            if reason:
+                line = f"{line}  # {reason}"
+        out.append(line)
+    return "\n".join(out)
+
+
+def _override_error(exc: MissionError, where: str) -> MissionError:
+    return MissionError(
+        exc.message, where=f"{where} {exc.where}" if exc.where else where, hint=exc.hint
+    )
+
+
+def apply_overrides(
+    m: Mission, overrides: Sequence[str], *, where: str = "--set"
+) -> tuple[Mission, dict[str, str]]:
+    """Apply ``KEY=VALUE`` overrides (``sonar.step_deg=0.9``) to a mission's sections.
+
+    KEY is a dotted key path into a section (``control.horizontal.offset_m``) or ``name`` /
+    ``seed``; VALUE is read as YAML (numbers, ``true``, ``null``, ``[1, 2]``). A trailing
+    ``# reason`` is returned, to be written as a comment on that key by
+    :func:`dump_mission`. Every value is validated like the mission file; errors name
+    ``where`` and the key path. The ``plan`` is computed, not overridden: use the planning
+    options.
+
+    Returns
+    -------
+    (Mission, dict of key path → reason)
+    """
+    comments: dict[str, str] = {}
+    sections: dict[str, Any] = {}
+    top: dict[str, Any] = {}
+    for item in overrides:
+        text, _, reason = item.partition("#")
+        key, eq, raw = text.strip().partition("=")
+        key = key.strip()
+        if not eq or not key:
+            raise MissionError(
+                f"expected KEY=VALUE, got {item!r}", where=where, hint="e.g. sonar.step_deg=0.9"
+            )
+        try:
+            value = yaml.safe_load(raw.strip()) if raw.strip() else None
+        except yaml.YAMLError:
+            raise MissionError(
+                f"cannot read the value {raw.strip()!r}", where=f"{where} {key}"
+            ) from None
+        head, *rest = key.split(".")
+        if head in ("name", "seed") and not rest:
+            top[head] = value
+        elif head in SECTIONS and rest and not (head == "transect" and m.type != "transect"):
+            data = sections.setdefault(head, to_mapping(getattr(m, head)))
+            node = data
+            for i, part in enumerate(rest):
+                if not isinstance(node, dict) or part not in node:
+                    sub = ".".join([head, *rest[:i]])
+                    known = ", ".join(sorted(node)) if isinstance(node, dict) else "none"
+                    raise MissionError(f"unknown key; {sub} has {known}", where=f"{where} {key}")
+                if i == len(rest) - 1:
+                    node[part] = value
+                else:
+                    node = node[part]
+        else:
+            names = [s for s in SECTIONS if s != "transect" or m.type == "transect"]
+            raise MissionError(
+                f"unknown key; expected name, seed or a key of {', '.join(names)}",
+                where=f"{where} {key}",
+                hint="the plan comes from the planning options" if head == "plan" else None,
+            )
+        if reason.strip():
+            comments[key] = reason.strip()
+    changes: dict[str, Any] = {}
+    try:
+        for head, data in sections.items():
+            changes[head] = from_mapping(SECTIONS[head], data, head)
+    except MissionError as exc:
+        raise _override_error(exc, where) from None
+    if "name" in top:
+        if not isinstance(top["name"], str) or not top["name"]:
+            raise MissionError(f"expected a name, got {top['name']!r}", where=f"{where} name")
+        changes["name"] = top["name"]
+    if "seed" in top:
+        changes["seed"] = _check_seed(top["seed"], f"{where} seed")
+    return replace(m, **changes), comments
 
 
 def with_sections(m: Mission, **kwargs: Any) -> Mission:

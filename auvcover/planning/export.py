@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -17,7 +18,7 @@ import numpy as np
 
 from ..control.config import ControlConfig
 from ..fileio import atomic_path, atomic_write_text, check_output_path
-from ..mission.schema import Mission, dump_mission
+from ..mission.schema import Mission, apply_overrides, dump_mission
 from ..sim.config import SonarConfig, WorldConfig
 from .core import plan
 from .geojson import plan_to_geojson
@@ -89,10 +90,11 @@ def build_mission(
     )
 
 
-def mission_text(mission: Mission) -> str:
-    """``mission.yaml`` text: the sections by :func:`dump_mission`, then the plan written by
-    :func:`~auvcover.planning.io.plan_yaml_text` (fast on large plans)."""
-    head = dump_mission(replace(mission, plan=None))
+def mission_text(mission: Mission, comments: Mapping[str, str] | None = None) -> str:
+    """``mission.yaml`` text: the sections by :func:`dump_mission` (with ``comments`` on
+    overridden keys), then the plan written by :func:`~auvcover.planning.io.plan_yaml_text`
+    (fast on large plans)."""
+    head = dump_mission(replace(mission, plan=None), comments)
     return head + (plan_yaml_text(mission.plan) if mission.plan is not None else "")
 
 
@@ -144,17 +146,22 @@ def plan_file(
     plot: str | os.PathLike[str] | None = None,
     geojson: str | os.PathLike[str] | None = None,
     sonar_max_range_m: float | None = None,
+    overrides: Sequence[str] = (),
 ) -> PlanResult:
     """Plan ``source`` (a bathymetry file or ``builtin:NAME``) and write the outputs.
 
     Every output path is checked before any work, so a missing folder fails at once and
-    nothing is written. Outputs are written atomically.
+    nothing is written. Outputs are written atomically. ``overrides`` are ``KEY=VALUE``
+    mission values (``--set``, see :func:`~auvcover.mission.schema.apply_overrides`),
+    validated before the bathymetry is read.
     """
     from ..bathymetry import load
 
     mission_path = check_output_path(output, "--output")
     plot_path = check_output_path(plot, "--plot") if plot else None
     geojson_path = check_output_path(geojson, "--geojson") if geojson else None
+    if overrides:  # fail on a bad --set before the (possibly long) planning
+        apply_overrides(Mission(), overrides)
     bathy = load(source, z_is_depth=z_is_depth, file_frame=file_frame)
     cplan = plan(bathy, params)
     stem = Path(source).stem if not source.startswith("builtin:") else source.split(":", 1)[1]
@@ -167,7 +174,8 @@ def plan_file(
         file_frame=file_frame,
         sonar_max_range_m=sonar_max_range_m,
     )
-    text = mission_text(mission)
+    mission, comments = apply_overrides(mission, overrides)
+    text = mission_text(mission, comments)
     if geojson_path is not None:
         doc = plan_to_geojson(cplan, bathy.origin, bathy.crs)
         atomic_write_text(geojson_path, json.dumps(doc), "--geojson")

@@ -95,3 +95,26 @@ def test_world_override_and_seed_streams(pier):
     res = run(short, None)
     assert res.aborted and res.reason == "mission_timeout" and res.log is None
     assert res.sim_time_s == pytest.approx(5.0, abs=0.2)
+
+
+def test_cli_run_set_overrides_the_mission(repo, tmp_path):
+    """`run --set KEY=VALUE` changes the flown mission (recorded in the log); a bad key or
+    value exits 2 before anything is written."""
+    runner = CliRunner()
+    out = tmp_path / "log.mcap"
+    pier_yaml = str(repo / "missions" / "pier.yaml")
+    args = ["run", pier_yaml, "-o", str(out), "--quiet", "--duration-s", "10"]
+    res = runner.invoke(app, [*args, "--set", "executor.log_rate_hz=2", "--set", "seed=7"])
+    assert res.exit_code == EXIT_ABORTED, res.output
+    log = read_log(out)
+    assert log.meta["mission"]["executor"]["log_rate_hz"] == 2.0 and log.meta["seed"] == 7
+    assert len(log.t) == pytest.approx(10 * 2, abs=1)  # telemetry at the overridden 2 Hz
+    out.unlink()
+    for bad, needle in (
+        ("executor.log_rate_hz=0", "--set executor.log_rate_hz: expected a value > 0.0"),
+        ("executor.lgo_rate_hz=2", "--set executor.lgo_rate_hz: unknown key"),
+        ("transect.length_m=5", "--set transect.length_m: unknown key"),  # not a transect
+    ):
+        res = runner.invoke(app, [*args, "--set", bad])
+        assert res.exit_code == EXIT_BAD_INPUT and needle in res.output, res.output
+        assert "Traceback" not in res.output and not out.exists()
