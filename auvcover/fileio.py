@@ -35,7 +35,13 @@ def check_output_path(path: str | os.PathLike[str], flag: str | None = None) -> 
 def atomic_path(path: str | os.PathLike[str], flag: str | None = None) -> Iterator[Path]:
     """Yield a temporary path in the target's folder; rename it over ``path`` on success."""
     target = check_output_path(path, flag)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=target.parent or ".")
+    where = f"{flag} {target}" if flag else str(target)
+    try:
+        fd, tmp = tempfile.mkstemp(
+            prefix=f".{target.name}.", suffix=".part", dir=target.parent or "."
+        )
+    except OSError as exc:  # e.g. a read-only or pseudo file system that os.access allows
+        raise OutputError(f"cannot create a file there: {exc.strerror}", where=where) from None
     os.close(fd)
     tmp_path = Path(tmp)
     # mkstemp creates 0600; outputs get the usual permissions (0666 minus the umask)
@@ -45,6 +51,10 @@ def atomic_path(path: str | os.PathLike[str], flag: str | None = None) -> Iterat
     try:
         yield tmp_path
         os.replace(tmp_path, target)
+    except OSError as exc:  # disk full, quota, the folder removed meanwhile: nothing is left
+        with contextlib.suppress(OSError):
+            tmp_path.unlink()
+        raise OutputError(f"cannot write: {exc.strerror or exc}", where=where) from None
     except BaseException:
         with contextlib.suppress(OSError):
             tmp_path.unlink()
