@@ -143,4 +143,4 @@ transect:
   start_ne_m: [-16.0, 0.0]
   start_depth_m: 17.0
   heading_deg: 0.0
-  length_m: 60.0
+  length_m: 19.0  # ends at north 3 m, on the top (north −4…4 m at 10 m), 1 m short of its far edge

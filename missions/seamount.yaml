@@ -48,6 +48,7 @@ navigation:
   dvl_scale_error: 0.002
   dvl_dropout_prob: 0.01
   depth_noise_m: 0.02
+  initial_position_std_m: 0.5
   gps_noise_m: 1.5
   gps_max_depth_m: 0.5
   gps_period_s: 1.0

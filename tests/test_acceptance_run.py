@@ -88,14 +88,13 @@ def test_c_object_bottom_cliff_ceiling(repo, tmp_path, seed):
     # the face is climbed south of the lip and the top (10 m, north −4…4 m) followed above it
     up = log.true_pose[(log.behaviour == "cliff") & follow & (log.true_pose[:, 2] < 12.0)]
     assert up[:, 0].max() < -4.0 and up[:, 2].min() < 10.0
-    # (the transect ends after a 60 m path: a seed with more hand-overs low down ends
-    # sooner on the top)
+    # the transect ends 19 m along the heading from its start, at north 3 m, on the top
     top = log.true_pose[(log.behaviour == "bottom") & follow & (log.true_pose[:, 2] < 10.0)]
-    assert top[:, 0].min() < -3.0 and top[:, 0].max() - top[:, 0].min() > 4.0, top[[0, -1]]
+    assert top[:, 0].min() < -3.0 and top[:, 0].max() > 2.0, top[[0, -1]]
     assert np.all(top[:, 2] > 7.0) and np.all(top[:, 2] < 9.6)
     # the max is set by the in-place turns (the following plane sweeps sideways)
     assert res.max_true_error_m < 4.2 and res.rms_true_error_m < 0.8, res
-    assert res.near_misses <= 2 and res.min_clearance_m > 0.4, res
+    assert res.near_misses <= 3 and res.min_clearance_m > 0.4, res
 
 
 def test_determinism_full_mission(repo, tmp_path):

@@ -60,8 +60,13 @@ Coverage missions (``type: coverage``), states and rules:
 Transect missions (``type: transect``, vertical following, the paper's C-object run):
 ``dive`` vertically from the surface above ``transect.start_ne_m`` to ``start_depth_m``
 holding ``heading_deg``, then ``follow`` with the vertical follower (§4.2) until the
-estimated 3D path length travelled along the profile reaches ``transect.length_m``, then
-``surface``. The transect counts as the mission's one loop.
+estimated position has advanced ``transect.length_m`` along the heading from the start point
+(horizontal, projected on the heading), then ``surface``. **(choice)** Not the path length
+travelled: that depends on the structure's relief and on how often the behaviours hand over
+(a 60 m path ended anywhere between the top's middle and beyond its far edge on the C
+object's seeds), while the along-track end is a place the user picks on the chart. Under a
+ceiling the vehicle moves back (turned 180°), which the projection counts backwards. The
+transect counts as the mission's one loop.
 
 The mission is aborted (``aborted``) after ``executor.mission_timeout_s``.
 """
@@ -500,6 +505,7 @@ class TransectExecutor(Executor):
         self.planned_loops = 1
         self.loop_index = -1
         self.heading_rad = math.radians(tr.heading_deg)
+        self._cos_h, self._sin_h = math.cos(self.heading_rad), math.sin(self.heading_rad)
         self._surface_heading = self.heading_rad
         vc = mission.control.vertical
         self.follower = VerticalFollower(
@@ -536,13 +542,12 @@ class TransectExecutor(Executor):
             step = eta[:3] - self._last
             self._travelled += float(math.sqrt(step @ step))
             self._last = np.array(eta[:3], dtype=float)
-            if self._travelled >= self.mission.transect.length_m:
-                self.events.append(
-                    (
-                        "loop_complete",
-                        {"loop": 0, "lap": 0, "travelled_m": round(self._travelled, 1)},
-                    )
-                )
+            along = (eta[0] - self._start[0]) * self._cos_h + (
+                eta[1] - self._start[1]
+            ) * self._sin_h
+            if along >= self.mission.transect.length_m:
+                detail = {"loop": 0, "lap": 0, "travelled_m": round(self._travelled, 1)}
+                self.events.append(("loop_complete", detail))
                 self.completed_loops = 1
                 self._end_follow(t)
             elif t - self._t_loop > cfg.loop_timeout_s:

@@ -114,7 +114,11 @@ class TransectConfig:
     start_ne_m: tuple[float, float] = field((0.0, 0.0), doc="start point, north and east")
     start_depth_m: float = field(2.0, doc="depth at which the transect starts", ge=0.0)
     heading_deg: float = field(0.0, doc="heading of the transect (0 = north)")
-    length_m: float = field(50.0, doc="the transect ends after this horizontal distance", gt=0.0)
+    length_m: float = field(
+        50.0,
+        doc="the transect ends when the vehicle has advanced this far along the heading from the start point (horizontal, projected on the heading; not the path length)",
+        gt=0.0,
+    )
 
 
 SECTIONS: dict[str, type] = {

@@ -104,6 +104,11 @@ class NavigationConfig:
         0.01, doc="probability that a DVL sample is missing", ge=0.0, le=1.0
     )
     depth_noise_m: float = field(0.02, doc="depth sensor noise std", ge=0.0)
+    initial_position_std_m: float = field(
+        0.5,
+        doc="standard deviation of the initial position estimate (the launch point, surveyed); it weighs the first GPS fixes against it",
+        ge=0.0,
+    )
     gps_noise_m: float = field(1.5, doc="GPS position noise std at the surface", ge=0.0)
     gps_max_depth_m: float = field(
         0.5, doc="GPS fixes are received only shallower than this", ge=0.0

@@ -9,7 +9,15 @@ casting and scoring. Sensor models, sampled at ``rate_hz`` and held in between:
   per axis; a dropout (probability ``dvl_dropout_prob``) keeps the last valid sample.
 - Depth sensor: ``d + N(0, depth_noise)``, absolute, so depth does not drift.
 - GPS: when the true depth is below ``gps_max_depth_m``, every ``gps_period_s`` a fix
-  ``(n, e) + N(0, gps_noise)`` resets the horizontal position.
+  ``(n, e) + N(0, gps_noise)`` is fused with the dead-reckoned position by a Kalman update
+  (one variance P for both axes): ``K = P / (P + gps_noise²)``, ``p += K·(fix − p)``,
+  ``P ← (1 − K)·P``. P starts at ``initial_position_std_m²`` (the launch point); while
+  dead-reckoning its standard deviation grows linearly with the distance travelled since
+  the last fix, by ``sqrt(scale_error² + bias² + heading_noise²)`` per metre (the bias and
+  scale errors are systematic, so the drift grows linearly, not as a random walk). Fixes at
+  the surface are thus averaged (error ~ gps_noise/√N while holding station) instead of
+  each replacing the position with its full noise, and the first fix after a long dive
+  corrects nearly all of the drift.
 
 Position is integrated as ``p += R(psi_m) · v_dvl · dt``. The drift therefore grows with the
 distance travelled: a heading bias b gives a cross-track error ``dist · sin b``, the scale
@@ -39,7 +47,8 @@ class Navigation:
     rng : numpy.random.Generator
         The navigation component's generator.
     initial_eta : (4,) float
-        Initial pose (the estimate starts exact, as after a GPS fix at the surface).
+        Initial pose: the estimate starts there (exactly; ``initial_position_std_m`` is
+        its assumed uncertainty, which weighs the first GPS fixes against it).
 
     Attributes
     ----------
@@ -68,6 +77,16 @@ class Navigation:
         self._dvl = (0.0, 0.0, 0.0)
         self._psi_m = float(self.eta[3])
         self._depth_m = float(self.eta[2])
+        #: variance of the horizontal position estimate per axis at the last fix [m²]
+        self._fix_var = cfg.initial_position_std_m**2
+        self._dr_m = 0.0  # dead-reckoned distance since the last fix [m]
+        self._drift_per_m = math.sqrt(cfg.dvl_scale_error**2 + self._bias**2 + self._sig_psi**2)
+
+    @property
+    def pos_var(self) -> float:
+        """Variance of the horizontal position estimate per axis [m²] (see module doc)."""
+        sd = math.sqrt(self._fix_var) + self._drift_per_m * self._dr_m
+        return sd * sd
 
     def step(
         self, true: VehicleState, ground_vel_ned: np.ndarray, dt: float, t: float
@@ -116,13 +135,19 @@ class Navigation:
         u, v, w = self._dvl
         c, s = math.cos(self._psi_m), math.sin(self._psi_m)
         n0, e0 = float(self.eta[0]), float(self.eta[1])
-        n1 = n0 + (c * u - s * v) * dt
-        e1 = e0 + (s * u + c * v) * dt
+        dn, de = (c * u - s * v) * dt, (s * u + c * v) * dt
+        n1, e1 = n0 + dn, e0 + de
+        self._dr_m += math.sqrt(dn * dn + de * de)
         if td < cfg.gps_max_depth_m and t + 1e-9 >= self._next_gps:
             self._next_gps = t + cfg.gps_period_s
             g = self.rng.standard_normal(2) * cfg.gps_noise_m
-            n1 = tn + float(g[0])
-            e1 = te + float(g[1])
+            p = self.pos_var
+            r2 = cfg.gps_noise_m**2
+            k = p / (p + r2) if p + r2 > 0.0 else 1.0
+            n1 += k * (tn + float(g[0]) - n1)
+            e1 += k * (te + float(g[1]) - e1)
+            self._fix_var = (1.0 - k) * p
+            self._dr_m = 0.0
             self.gps_fixes += 1
         eta = np.array([n1, e1, self._depth_m, self._psi_m])
         self.eta = eta

@@ -90,16 +90,35 @@ def test_dvl_dropout_rate_and_hold():
     assert nav.eta[0] == pytest.approx(500.0, abs=1e-6)  # held samples: constant speed exact
 
 
-def test_gps_resets_position_only_at_surface():
-    cfg = NavigationConfig(heading_bias_deg=2.0, gps_noise_m=1.5, gps_period_s=1.0)
+def test_gps_only_at_surface_fixes_averaged_and_drift_corrected():
+    # the start weighs as one fix (initial std = the GPS noise)
+    cfg = NavigationConfig(
+        heading_bias_deg=2.0, gps_noise_m=1.5, gps_period_s=1.0, initial_position_std_m=1.5
+    )
     _, deep = straight_north(cfg, 0, 3000)
     assert deep.gps_fixes == 0
-    nav = Navigation(cfg, np.random.default_rng(5), np.zeros(4))
+    # holding station at the surface for 30 s: 30 fixes averaged with the (exact) start
     errs = []
-    for i in range(1, 4001):
-        true = VehicleState(np.array([0.1 * i, 0.0, 0.2, 0.0]), np.array([1.0, 0, 0, 0]))
-        nav.step(true, np.array([1.0, 0.0, 0.0]), 0.1, 0.1 * i)
-        if i % 10 == 0:
-            errs.append(nav.eta[:2] - true.eta[:2])
-    assert nav.gps_fixes == pytest.approx(400, abs=1)
-    assert np.array(errs).std(axis=0) == pytest.approx([1.5, 1.5], rel=0.15)
+    for seed in range(200):
+        nav = Navigation(cfg, np.random.default_rng(seed), np.zeros(4))
+        true = VehicleState(np.array([0.0, 0.0, 0.2, 0.0]), np.zeros(4))
+        for i in range(1, 301):
+            nav.step(true, np.zeros(3), 0.1, 0.1 * i)
+        assert nav.gps_fixes == 30
+        errs.append(nav.eta[:2])
+    # the error is the mean of 30 fix noises over 31 weights: 1.5·√30/31 = 0.265 m
+    assert np.array(errs).std(axis=0) == pytest.approx([1.5 * math.sqrt(30) / 31] * 2, rel=0.15)
+    # after 100 m dead-reckoned with a 6° heading bias (10.5 m cross-track), one fix at the
+    # surface corrects nearly all of it: what is left is about one fix's noise
+    biased = NavigationConfig(heading_bias_deg=6.0, gps_noise_m=1.5, gps_period_s=1.0)
+    before, after = [], []
+    for seed in range(40):
+        end, nav = straight_north(biased, seed, 1000)
+        before.append(np.hypot(*(nav.eta[:2] - end[:2])))
+        surf = VehicleState(np.array([end[0], end[1], 0.2, 0.0]), np.zeros(4))
+        nav.step(surf, np.zeros(3), 0.1, 200.0)
+        assert nav.gps_fixes == 1
+        after.append(np.hypot(*(nav.eta[:2] - end[:2])))
+    assert np.mean(before) > 10.0
+    # Rayleigh mean of one fix's radial error: 1.5·sqrt(π/2) = 1.88 m
+    assert np.mean(after) == pytest.approx(1.5 * math.sqrt(math.pi / 2), rel=0.2)
