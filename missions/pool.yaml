@@ -115,6 +115,9 @@ control:
     z_kp: 0.4
     z_ki: 0.02
     max_speed_mps: 0.4
+    cross_track_kp: 0.3
+    cross_track_ki: 0.01
+    cross_track_max_mps: 0.2
     turn_rate_degps: 15.0
     turn_tolerance_deg: 3.0
     lost_slope_deg: 50.0

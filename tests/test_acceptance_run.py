@@ -78,6 +78,9 @@ def test_c_object_bottom_cliff_ceiling(repo, tmp_path, seed):
     assert set(after[4:]) <= {"cliff", "bottom"}, seq  # at most a blip at the top's edge
     turns = [e.detail["engage"] for e in log.events if e.kind == "ceiling_turn"]
     assert turns == [True, False], turns  # one turn under the ceiling, reverted at the lip
+    # the cross-track hold keeps the vehicle on the transect's line (east 0) against the
+    # current (0.03 m/s east would drift it 6 m)
+    assert np.abs(log.true_pose[follow, 1]).max() < 1.0
     # the heading under the ceiling is the transect heading + 180°
     ceil = log.behaviour == "ceiling"
     psi = np.degrees(log.true_pose[ceil, 3])

@@ -58,6 +58,15 @@ class VerticalConfig:
     z_kp: float = field(0.4, doc="z PI proportional gain [1/s]", ge=0.0)
     z_ki: float = field(0.02, doc="z PI integral gain [1/s²]", ge=0.0)
     max_speed_mps: float = field(0.4, doc="saturation of the x and z PI outputs", gt=0.0)
+    cross_track_kp: float = field(
+        0.3, doc="transects: sway PI gain on the distance from the transect's line [1/s]", ge=0.0
+    )
+    cross_track_ki: float = field(
+        0.01, doc="transects: sway PI integral gain (holds against a current) [1/s²]", ge=0.0
+    )
+    cross_track_max_mps: float = field(
+        0.2, doc="transects: saturation of the cross-track sway", gt=0.0
+    )
     turn_rate_degps: float = field(15.0, doc="yaw rate of the 180° ceiling turn", gt=0.0)
     turn_tolerance_deg: float = field(
         3.0, doc="the 180° turn ends when the heading is within this of its target", gt=0.0

@@ -11,7 +11,7 @@ from .config import DepthConfig
 from .pi import PI, clamp, wrap_angle
 from .setpoint import Setpoint
 
-__all__ = ["DepthHold", "heading_rate", "goto_setpoint"]
+__all__ = ["DepthHold", "CrossTrackHold", "heading_rate", "goto_setpoint"]
 
 
 class DepthHold:
@@ -32,6 +32,44 @@ class DepthHold:
     def step(self, depth_ref_m: float, depth_m: float, dt: float) -> float:
         """Heave speed [m/s] driving ``depth_m`` to ``depth_ref_m``."""
         return self.pi.update(depth_ref_m - depth_m, dt)
+
+
+class CrossTrackHold:
+    """PI on the cross-track error of a straight line → body sway v [m/s].
+
+    Keeps a transect on its line while the vertical follower (surge, heave, yaw only)
+    works: without it the current and the heading bias push the vehicle sideways (0.03 m/s
+    of current is 6 m over the C object's transect). The correction is commanded along the
+    line's normal and projected on the body's sway axis, so it also holds with the heading
+    turned 180° under a ceiling.
+
+    Parameters
+    ----------
+    kp, ki : gains [1/s], [1/s²]; max_sway_mps : output saturation [m/s].
+    origin_ne : a point of the line (north, east) [m]; heading_rad : its direction.
+    """
+
+    def __init__(
+        self,
+        kp: float,
+        ki: float,
+        max_sway_mps: float,
+        origin_ne: tuple[float, float],
+        heading_rad: float,
+    ):
+        self.pi = PI(kp, ki, max_sway_mps)
+        self.origin = (float(origin_ne[0]), float(origin_ne[1]))
+        self.heading = float(heading_rad)
+        self._c, self._s = math.cos(self.heading), math.sin(self.heading)
+
+    def error(self, north_m: float, east_m: float) -> float:
+        """Signed distance to the line [m], positive to starboard of its direction."""
+        return -(north_m - self.origin[0]) * self._s + (east_m - self.origin[1]) * self._c
+
+    def step(self, north_m: float, east_m: float, psi: float, dt: float) -> float:
+        """Body sway [m/s] back towards the line, at heading ``psi`` [rad]."""
+        v_normal = self.pi.update(-self.error(north_m, east_m), dt)
+        return v_normal * math.cos(psi - self.heading)
 
 
 def heading_rate(psi_ref: float, psi: float, kp: float, r_max: float) -> float:

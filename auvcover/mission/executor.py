@@ -65,8 +65,10 @@ estimated position has advanced ``transect.length_m`` along the heading from the
 travelled: that depends on the structure's relief and on how often the behaviours hand over
 (a 60 m path ended anywhere between the top's middle and beyond its far edge on the C
 object's seeds), while the along-track end is a place the user picks on the chart. Under a
-ceiling the vehicle moves back (turned 180°), which the projection counts backwards. The
-transect counts as the mission's one loop.
+ceiling the vehicle moves back (turned 180°), which the projection counts backwards. While
+following, a cross-track hold (:class:`~auvcover.control.hold.CrossTrackHold`) commands the
+sway, which the vertical follower leaves free, to keep the vehicle on the transect's line
+against the current. The transect counts as the mission's one loop.
 
 The mission is aborted (``aborted``) after ``executor.mission_timeout_s``.
 """
@@ -80,7 +82,7 @@ from typing import Any
 
 import numpy as np
 
-from ..control.hold import DepthHold, goto_setpoint, heading_rate
+from ..control.hold import CrossTrackHold, DepthHold, goto_setpoint, heading_rate
 from ..control.horizontal import RECOVERY, HorizontalFollower
 from ..control.setpoint import Setpoint, merge_setpoints, vehicle_limits
 from ..control.vertical import VerticalFollower
@@ -512,6 +514,13 @@ class TransectExecutor(Executor):
             vc, mission.control.depth, self.heading_rad, mission.vehicle.max_heave_mps
         )
         self._start = np.array([tr.start_ne_m[0], tr.start_ne_m[1], tr.start_depth_m])
+        self.cross_track = CrossTrackHold(
+            vc.cross_track_kp,
+            vc.cross_track_ki,
+            vc.cross_track_max_mps,
+            (tr.start_ne_m[0], tr.start_ne_m[1]),
+            self.heading_rad,
+        )
         self._way_out = (float(tr.start_ne_m[0]), float(tr.start_ne_m[1]))
         self.events.append(("transit_start", {"loop": 0, "waypoints": 1}))
 
@@ -567,7 +576,8 @@ class TransectExecutor(Executor):
                     self.slope_rad = f.slope
                 else:
                     self.d_est_m = self.e_hf_m = self.slope_rad = _NAN
-                return self._merge(sp)
+                v = self.cross_track.step(float(eta[0]), float(eta[1]), float(eta[3]), dt)
+                return self._merge(Setpoint(v=v, source="cross_track"), sp)
         return self._surface(eta, dt, estimates)
 
     def _end_follow(self, t: float) -> None:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from auvcover.control.config import DepthConfig, HorizontalConfig, VerticalConfig
-from auvcover.control.hold import DepthHold, goto_setpoint, heading_rate
+from auvcover.control.hold import CrossTrackHold, DepthHold, goto_setpoint, heading_rate
 from auvcover.control.horizontal import FOLLOW, RECOVERY, TURN90, HorizontalFollower
 from auvcover.control.pi import PI, wrap_angle
 from auvcover.control.setpoint import Setpoint, merge_setpoints
@@ -344,3 +344,14 @@ def test_ceiling_turn_engages_and_reverts():
     assert not v.flipped and abs(math.degrees(psi)) < 4.0
     kinds = [k for k, _ in v.events]
     assert kinds.count("ceiling_turn") == 2
+
+
+def test_cross_track_hold_sign_and_flipped_heading():
+    xt = CrossTrackHold(0.3, 0.0, 0.2, (0.0, 0.0), 0.0)  # a line due north through 0
+    assert xt.error(5.0, 1.0) == pytest.approx(1.0)  # 1 m east = to starboard of the line
+    assert xt.step(5.0, 1.0, 0.0, 0.1) == pytest.approx(-0.2)  # saturated, back to port
+    # turned 180° (under a ceiling) the body's starboard points west: sway to starboard
+    assert xt.step(5.0, 0.5, math.pi, 0.1) == pytest.approx(0.15)
+    # a line heading east: north of it is port of the line
+    east = CrossTrackHold(0.3, 0.0, 0.2, (0.0, 0.0), 0.5 * math.pi)
+    assert east.error(1.0, 7.0) == pytest.approx(-1.0)
