@@ -36,6 +36,8 @@ __all__ = [
     "mission_to_mapping",
     "dump_mission",
     "apply_overrides",
+    "check_sonar_range",
+    "sonar_range_needed",
     "SECTIONS",
 ]
 
@@ -213,7 +215,7 @@ def mission_from_mapping(data: Any, *, where: str, base_dir: Path) -> Mission:
             raise MissionError(exc.message, where=f"{where}:{exc.where}") from None
         if not plan.loops:
             raise MissionError("the plan has no loops", where=f"{where}:plan.loops")
-    return Mission(
+    m = Mission(
         name=str(data.get("name", "mission")),
         type=mtype,
         seed=seed,
@@ -223,6 +225,30 @@ def mission_from_mapping(data: Any, *, where: str, base_dir: Path) -> Mission:
         base_dir=base_dir,
         **sections,
     )
+    check_sonar_range(m, f"{where}:sonar.max_range_m")
+    return m
+
+
+def sonar_range_needed(offset_m: float, vehicle: VehicleConfig) -> float:
+    """Sonar range that lets the regions see a profile followed at ``offset_m`` with room to
+    spare: 1.5 offsets plus the hull length [m]."""
+    return 1.5 * offset_m + vehicle.length_m
+
+
+def check_sonar_range(m: Mission, where: str) -> None:
+    """The followed offset must lie well inside the sonar's range (at the end of the range
+    the profile is seen by a few returns, if at all, and the approach never engages).
+    ``where`` names the value (a file's key path or a flag)."""
+    offset = m.control.vertical.offset_m if m.type == "transect" else m.control.horizontal.offset_m
+    need = sonar_range_needed(offset, m.vehicle)
+    if m.sonar.max_range_m < need:
+        key = "control.vertical.offset_m" if m.type == "transect" else "control.horizontal.offset_m"
+        raise MissionError(
+            f"{m.sonar.max_range_m:g} m is too short to follow at {key} = {offset:g} m: it needs "
+            f"at least 1.5 offsets plus the hull length, {need:g} m",
+            where=where,
+            hint=f"raise it (e.g. --set sonar.max_range_m={need:g}) or lower the offset",
+        )
 
 
 def load_mission(path: str | os.PathLike[str]) -> Mission:
@@ -383,7 +409,10 @@ def apply_overrides(
         changes["name"] = top["name"]
     if "seed" in top:
         changes["seed"] = _check_seed(top["seed"], f"{where} seed")
-    return replace(m, **changes), comments
+    out = replace(m, **changes)
+    if sections:
+        check_sonar_range(out, f"{where} sonar.max_range_m")
+    return out, comments
 
 
 def with_sections(m: Mission, **kwargs: Any) -> Mission:

@@ -25,7 +25,7 @@ from .levels import delta_lambda, select_levels, validate_params
 from .offset import assign_edges, offset_paths
 from .ordering import chain, make_orderer, reroll
 from .slicing import make_slicer
-from .transits import make_clearance, plan_transit
+from .transits import make_clearance, plan_transit, seabed_fraction
 from .types import CoveragePlan, Loop, PlanParams, Transit
 
 __all__ = ["plan", "default_launch", "start_heading"]
@@ -89,6 +89,8 @@ def plan(bathy: Bathymetry, params: PlanParams) -> CoveragePlan:
     levels, dropped = select_levels(params, bathy.depth_range_m, slicer.has_closed_edge)
     dropped = list(dropped)
     warnings: list[str] = []
+    model = make_clearance(bathy, params.clearance_m, params.transit_step_m)
+    seabed = make_clearance(bathy, max(params.seabed_clearance_m, 1e-3), params.transit_step_m)
 
     per_level = []
     for depth in levels:
@@ -101,7 +103,24 @@ def plan(bathy: Bathymetry, params: PlanParams) -> CoveragePlan:
                     f"level {depth:g} m: path near {_where(p.points[0])} only {p.length_m:.1f} m "
                     f"long at Ω = {omega:g} m (< {params.min_path_length_m:g} m), too small to follow"
                 )
+                continue
+            if params.seabed_clearance_m <= 0.0:
+                keep.append(p)
+                continue
+            frac = seabed_fraction(seabed, p.points, float(depth), params.transit_step_m)
+            what = (
+                f"level {depth:g} m: path near {_where(p.points[0])} ({p.length_m:.0f} m) runs "
+                f"within {params.seabed_clearance_m:g} m of the seabed over {100 * frac:.0f}% "
+                "of its length"
+            )
+            if frac > params.max_seabed_fraction:
+                dropped.append(
+                    f"{what}: the seabed Ω beyond the contour is that shallow (a gentle slope); "
+                    "lower Ω or choose other levels"
+                )
             else:
+                if frac > 0.0:
+                    warnings.append(f"{what} (the follower keeps Ω from the wall only)")
                 keep.append(p)
         service = assign_edges(sec.edges, keep, params.reach_factor * omega + resolution)
         for e, frac in zip(sec.edges, service.covered_fraction, strict=True):
@@ -162,7 +181,6 @@ def plan(bathy: Bathymetry, params: PlanParams) -> CoveragePlan:
             )
         here = ends[-1]
 
-    model = make_clearance(bathy, params.clearance_m, params.transit_step_m)
     rock_at = functools.lru_cache(maxsize=64)(slicer.solid)
     transits: list[Transit] = []
     prev = np.array([launch[0], launch[1], 0.0])

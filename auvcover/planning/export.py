@@ -18,8 +18,15 @@ import numpy as np
 
 from ..control.config import ControlConfig
 from ..fileio import atomic_path, atomic_write_text, check_output_path
-from ..mission.schema import Mission, apply_overrides, dump_mission
-from ..sim.config import SonarConfig, WorldConfig
+from ..mapping.config import MappingConfig
+from ..mission.schema import (
+    Mission,
+    apply_overrides,
+    check_sonar_range,
+    dump_mission,
+    sonar_range_needed,
+)
+from ..sim.config import SonarConfig, VehicleConfig, WorldConfig
 from .core import plan
 from .geojson import plan_to_geojson
 from .io import plan_yaml_text
@@ -74,9 +81,18 @@ def build_mission(
         control, horizontal=replace(control.horizontal, offset_m=cplan.params.offset_m)
     )
     sonar = SonarConfig()
+    mapping = MappingConfig()
     if sonar_max_range_m is not None:
         sonar = replace(sonar, max_range_m=float(sonar_max_range_m))
         sonar.validate("sonar")
+    else:
+        # a large Ω needs a longer range than the default (the SeaKing reaches 100 m)
+        need = float(np.ceil(sonar_range_needed(cplan.params.offset_m, VehicleConfig())))
+        if sonar.max_range_m < need:
+            sonar = replace(sonar, max_range_m=need)
+    if mapping.local_radius_m < sonar.max_range_m + 5.0:
+        # the local map must hold the cells of everything the sonar reaches
+        mapping = replace(mapping, local_radius_m=float(np.ceil(sonar.max_range_m + 5.0)))
     return Mission(
         name=name,
         type="coverage",
@@ -86,6 +102,7 @@ def build_mission(
         plan=cplan,
         world=WorldConfig(source=source, z_is_depth=z_is_depth, file_frame=file_frame),
         sonar=sonar,
+        mapping=mapping,
         control=control,
     )
 
@@ -174,6 +191,7 @@ def plan_file(
         file_frame=file_frame,
         sonar_max_range_m=sonar_max_range_m,
     )
+    check_sonar_range(mission, "--sonar-max-range-m")
     mission, comments = apply_overrides(mission, overrides)
     text = mission_text(mission, comments)
     if geojson_path is not None:

@@ -51,6 +51,8 @@ def plan_to_mapping(plan: CoveragePlan) -> dict[str, Any]:
             "simplify_fraction": _r(p.simplify_fraction, 4),
             "side_probe_m": _r(p.side_probe_m),
             "report_uncovered_fraction": _r(p.report_uncovered_fraction),
+            "seabed_clearance_m": _r(p.seabed_clearance_m),
+            "max_seabed_fraction": _r(p.max_seabed_fraction),
         },
         "delta_lambda_m": _r(plan.delta_lambda_m),
         "levels_m": [_r(v) for v in plan.levels_m],
@@ -117,6 +119,8 @@ _OPTIONAL_PARAMS = {
     "simplify_fraction": float,
     "side_probe_m": float,
     "report_uncovered_fraction": float,
+    "seabed_clearance_m": float,
+    "max_seabed_fraction": float,
 }
 
 

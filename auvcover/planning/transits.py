@@ -39,6 +39,7 @@ __all__ = [
     "MeshClearance",
     "make_clearance",
     "sample_polyline3d",
+    "seabed_fraction",
     "plan_transit",
 ]
 
@@ -93,6 +94,16 @@ class ClearanceModel(ABC):
         s = sample_polyline3d(wp, step_m)
         check = s[:, 3] > self.clearance_m
         return not bool(np.any(self.blocked(s[check, :3]))) if np.any(check) else True
+
+
+def seabed_fraction(
+    model: ClearanceModel, path_ne: np.ndarray, depth_m: float, step_m: float
+) -> float:
+    """Fraction of the length of ``path_ne`` (k, 2), at ``depth_m``, that is closer than the
+    model's clearance to the prior (sampled every ``step_m``)."""
+    wp = np.column_stack([path_ne, np.full(len(path_ne), float(depth_m))])
+    s = sample_polyline3d(wp, step_m)
+    return float(np.mean(model.blocked(s[:, :3]))) if len(s) else 0.0
 
 
 def _erode(d: np.ndarray, foot: np.ndarray, height: np.ndarray) -> np.ndarray:
@@ -318,12 +329,17 @@ def _around(
     rock_at: Callable[[float], BaseGeometry],
     margin_m: float,
     top_m: float,
+    model: ClearanceModel | None = None,
+    step_m: float = 1.0,
 ) -> np.ndarray | None:
     """Waypoints going around the rock cross-section at a cruise depth, grown by
     ``margin_m`` (Ω: as far from the rock as the loops themselves), with vertical legs at the
-    ends, at 3/4 to 1 of that from it. The cruise depth is the shallower end's, or ``top_m`` when that fails (an end in a
-    closed basin). On a seabed the rock above a depth lies inside its cross-section at that
-    depth, and both ends lie Ω outside theirs, so the route is as clear as a loop."""
+    ends, at 3/4 to 1 of that from it. The cruise depth is the shallower end's, or ``top_m``
+    when that fails (an end in a closed basin). On a seabed the rock above a depth lies inside
+    its cross-section at that depth, so the route keeps Ω from every wall; the seabed
+    *beyond* the cross-section may still lie just under the cruise depth (a flat sand plain
+    around an island), so with a ``model`` the route is raised to the deepest depth clear of
+    the prior all along it, by vertical legs at both ends."""
     for depth in dict.fromkeys([min(a[2], b[2]), min(top_m, a[2], b[2])]):
         rock = rock_at(float(depth))
         if rock.is_empty:
@@ -336,6 +352,15 @@ def _around(
         )
         if route is None:
             continue
+        if model is not None:
+            # the deepest depth clear of the prior along the route (vertical legs excepted)
+            flat = np.column_stack([route, np.zeros(len(route))])
+            s = sample_polyline3d(flat, step_m)
+            clear = float(np.min(model.ceiling(s[:, :2]))) if len(s) else depth
+            if clear < depth:
+                # as deep as the prior allows, never shallower than just under the surface
+                # (the caller reports a route that is still not clear)
+                depth = max(clear, min(top_m, depth))
         wp = np.column_stack([route, np.full(len(route), depth)])
         if a[2] > depth:
             wp = np.vstack([a, wp])
@@ -374,9 +399,15 @@ def plan_transit(
     if over is not None:
         options.append((over, "over"))
     else:
-        around = _around(a, b, rock_at, around_margin_m, model.clearance_m)
+        around = _around(a, b, rock_at, around_margin_m, model.clearance_m, model, step_m)
         if around is not None:
             options.append((around, "around"))
+            if not model.segment_clear(around, step_m):
+                warn = (
+                    f"transit to ({b[0]:.1f}, {b[1]:.1f}, {b[2]:.1f}) m goes around the rock "
+                    "but passes within the clearance of shallow ground on the way"
+                )
+                return Transit(around, "around", _length3d(around)), warn
     if not options:
         warn = (
             f"transit to ({b[0]:.1f}, {b[1]:.1f}, {b[2]:.1f}) m is not clear of the prior "

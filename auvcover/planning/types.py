@@ -46,6 +46,13 @@ class PlanParams:
         rock, for meshes and for path orientation) [m].
     report_uncovered_fraction : an edge is reported as partly unreachable when more than this
         fraction of it is out of reach of every path (narrow passages).
+    seabed_clearance_m : a loop's path at its level depth should stay this far from the
+        prior below and beside it (the hull's half height plus the safety margin) [m]; the
+        horizontal follower keeps Ω from the wall, not from the seabed beyond it; 0 turns the
+        check off.
+    max_seabed_fraction : a path closer than ``seabed_clearance_m`` to the prior over more
+        than this fraction of its length is dropped (the level lies on the seabed there);
+        less is reported as a warning.
     """
 
     offset_m: float = 5.0
@@ -69,6 +76,8 @@ class PlanParams:
     simplify_fraction: float = 0.005
     side_probe_m: float = 0.02
     report_uncovered_fraction: float = 0.1
+    seabed_clearance_m: float = 1.0
+    max_seabed_fraction: float = 0.5
 
 
 @dataclass(frozen=True, eq=False)

@@ -277,6 +277,26 @@ class World:
         return math.nan if r == float(np.float32(max_range)) else r
 
 
+#: height of no-data (land) above the surface in the true world of a grid [m]
+LAND_HEIGHT_M = 1.0
+
+
+def _land_filled(b: Bathymetry) -> Bathymetry:
+    """The grid with its no-data cells as land standing ``LAND_HEIGHT_M`` above the surface.
+
+    Planning treats no-data as rock at every depth (an island, the coast); the true world
+    must too, or the vehicle would see no wall where the data stops (a grid's surface mesh
+    leaves no-data cells out). The wall then runs from the last valid node up to the land
+    node, one cell over, and the island's top closes it above the water.
+    """
+    if not b.is_grid or b.depth is None or np.isfinite(b.depth).all():
+        return b
+    depth = np.where(np.isfinite(b.depth), b.depth, -LAND_HEIGHT_M)
+    return Bathymetry(
+        source=b.source, origin=b.origin, crs=b.crs, north=b.north, east=b.east, depth=depth
+    )
+
+
 def load_world(cfg: WorldConfig, base_dir: Path, rng: np.random.Generator) -> World:
     """Build the true world and its degraded prior from the mission's ``world:`` section.
 
@@ -304,7 +324,7 @@ def load_world(cfg: WorldConfig, base_dir: Path, rng: np.random.Generator) -> Wo
         if not path.is_absolute():
             path = Path(base_dir) / path
         truth = bathymetry.load(path, z_is_depth=cfg.z_is_depth, file_frame=cfg.file_frame)
-    mesh = truth.mesh if truth.mesh is not None else bathymetry.surface_mesh(truth)
+    mesh = truth.mesh if truth.mesh is not None else bathymetry.surface_mesh(_land_filled(truth))
     prior = bathymetry.degrade(truth, cfg.prior, rng)
     log.info("world %s: %d faces", src, len(mesh.faces))
     return World(mesh, prior, cfg, truth=truth)

@@ -58,8 +58,9 @@ def test_two_peaks_saddle():
     above, below = sl.edges(32.0), sl.edges(36.0)
     assert [e.closed for e in above] == [True, True]
     assert [e.closed for e in below] == [True]
-    # with Ω = 1 m the offsets stay apart above the saddle (gap 2·(15 − 10) = 10 m > 2Ω)
-    p = plan(b, PlanParams(levels_m=(36.0, 32.0), offset_m=1.0))
+    # with Ω = 1 m the offsets stay apart above the saddle (gap 2·(15 − 10) = 10 m > 2Ω);
+    # topology only: on these 22° flanks a path 1 m out is 0.4 m above the seabed
+    p = plan(b, PlanParams(levels_m=(36.0, 32.0), offset_m=1.0, seabed_clearance_m=0.0))
     per_level = [sum(lp.depth_m == d for lp in p.loops) for d in (36.0, 32.0)]
     assert per_level == [1, 2]
     assert p.edge_counts == ((1, 0), (2, 0))
@@ -123,3 +124,25 @@ def test_small_basin_collapses_and_is_reported():
     assert len(msgs) == 1 and "(9.7 m)" in msgs[0]
     with pytest.raises(PlanningError, match="no followable loop"):
         plan(b, PlanParams(levels_m=(5.0,), offset_m=9.0, launch_ne_m=(0.0, -8.0)))
+
+
+@pytest.mark.parametrize(
+    ("slope", "levels", "kept"), [(0.4, (24.0, 26.0), False), (3.0, (26.0, 32.0), True)]
+)
+def test_path_on_a_gentle_slope_too_close_to_the_seabed_is_dropped(slope, levels, kept):
+    """Ω is kept horizontally from the contour; on a gentle flank the prior stays close under
+    the path: at Ω = 2 m on a 0.4 slope the flank is 0.74 m from it (the seabed under it
+    0.8 m deeper), within the 1 m seabed clearance: dropped. On a 3.0 slope it is 1.9 m
+    away (and the seabed 6 m deeper): kept."""
+    b = grid(lambda N, E: np.minimum(20.0 + slope * np.hypot(N, E), 40.0), half_m=25.0, cell_m=0.25)
+    params = PlanParams(levels_m=levels, offset_m=2.0)
+    if kept:
+        p = plan(b, params)
+        assert len(p.loops) == 2 and p.dropped == () and p.warnings == ()
+        return
+    with pytest.raises(PlanningError, match="no followable loop"):
+        plan(b, params)
+    p = plan(b, PlanParams(levels_m=levels, offset_m=2.0, max_seabed_fraction=1.0))
+    assert len(p.loops) == 2  # reported instead when the fraction allowed is 100 %
+    assert len(p.warnings) == 2
+    assert all("within 1 m of the seabed over 100% of its length" in w for w in p.warnings)

@@ -39,7 +39,10 @@ def test_loops_closed_on_their_plane_and_at_omega(seed):
 @pytest.mark.parametrize("seed", SEEDS)
 def test_chosen_order_no_worse_than_random_orders(seed):
     b = islands(seed)
-    params = PlanParams(offset_m=1.0, levels_m=(37.0,), launch_ne_m=(-55.0, -55.0))
+    # ordering only: at Ω = 1 m the paths on these gentle islands lie near the seabed
+    params = PlanParams(
+        offset_m=1.0, levels_m=(37.0,), launch_ne_m=(-55.0, -55.0), seabed_clearance_m=0.0
+    )
     p = plan(b, params)
     pieces = [PathPiece(lp.path, lp.closed) for lp in p.loops]
     n = len(pieces)

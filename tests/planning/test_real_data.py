@@ -7,6 +7,7 @@ import pytest
 
 from auvcover.bathymetry import load
 from auvcover.planning import PlanParams, plan
+from auvcover.planning.transits import make_clearance, seabed_fraction
 
 from .helpers import signed_area_ne
 
@@ -30,24 +31,41 @@ def test_cirs_pool_at_4m_one_clockwise_loop(cirs_tank_obj):
     assert p.dropped == () and p.warnings == ()
 
 
-def test_medes_closed_loops_shallow_open_edges_deep(medes_asc):
+def test_medes_keeps_only_paths_clear_of_the_seabed(medes_asc):
+    """Medes' flanks are gentle: at Ω = 5 m many paths run within the 1 m seabed clearance
+    (the seabed Ω beyond a contour is barely deeper than the level). They are dropped with the
+    reason; what is kept is clear of the seabed over at least half its length, and every
+    transit goes around or over the islands."""
     b = load(medes_asc)
     p = plan(b, PlanParams(offset_m=5.0))
     assert p.delta_lambda_m == pytest.approx(5.7735, abs=1e-4)
-    assert len(p.levels_m) == 5
-    counts = dict(zip(p.levels_m, p.edge_counts, strict=True))
-    shallow, deep = min(p.levels_m), max(p.levels_m)
-    # several closed loops near the surface (around islets; their edges touch the land
-    # no-data, so they count as open edges), open edges running off the grid deeper
-    assert sum(counts[shallow]) >= 10
-    assert counts[deep][1] >= 1 and counts[deep][0] <= 1
-    closed_shallow = [lp for lp in p.loops if lp.depth_m == shallow and lp.closed]
-    assert len(closed_shallow) >= 5
-    assert any(not lp.closed for lp in p.loops if lp.depth_m == deep)
-    # every transit was resolved, none left blocked
-    assert not [w for w in p.warnings if "not clear" in w]
+    # five levels by Δλ; the shallowest (3.1 m) has no path clear of the seabed
+    assert len(p.levels_m) == 4 and min(p.levels_m) == pytest.approx(8.88, abs=0.01)
+    assert any(d.startswith("level 3.10675 m: no followable path") for d in p.dropped)
+    seabed_drops = [d for d in p.dropped if "of the seabed over" in d]
+    assert len(seabed_drops) >= 10
+    model = make_clearance(b, p.params.seabed_clearance_m, p.params.transit_step_m)
+    for lp in p.loops:
+        frac = seabed_fraction(model, lp.path, lp.depth_m, p.params.transit_step_m)
+        assert frac <= 0.5
+    # a closed loop around the main island at every level
+    for d in p.levels_m:
+        assert any(lp.closed for lp in p.loops if lp.depth_m == d)
+    # every transit resolved, none kept straight through rock
+    assert not [w for w in p.warnings if "kept straight" in w]
     assert {t.resolution for t in p.transits} <= {"direct", "over", "around"}
     assert p.total_path_m == pytest.approx(
         sum(lp.length_m for lp in p.loops) + sum(t.length_m for t in p.transits)
     )
     assert np.isfinite(p.estimated_duration_s) and p.estimated_duration_s > p.total_path_m
+
+
+def test_medes_at_omega_20_two_closed_loops(medes_asc):
+    """Ω = 20 m: one level (11.77 m); the two open west-coast paths lie on the seabed (100%
+    and 54% of them within 1 m) and are dropped; the main island and the islet remain."""
+    b = load(medes_asc)
+    p = plan(b, PlanParams(offset_m=20.0))
+    assert p.levels_m == (pytest.approx(11.767, abs=1e-3),)
+    assert [lp.closed for lp in p.loops] == [True, True]
+    assert [round(lp.length_m) for lp in p.loops] == [3847, 251]
+    assert sum("of the seabed over" in d for d in p.dropped) == 2

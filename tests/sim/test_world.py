@@ -9,7 +9,7 @@ import pytest
 import trimesh
 
 from auvcover.sim.config import WorldConfig
-from auvcover.sim.world import World, sphere_directions
+from auvcover.sim.world import World, load_world, sphere_directions
 
 
 def wall_world(x_face: float = 5.0, yaw_rad: float = 0.0, cfg: WorldConfig | None = None) -> World:
@@ -95,3 +95,23 @@ def test_load_world_builtin_c_object_and_degraded_seamount_prior():
     n, e = s.truth.north[112], s.truth.east[120]  # a grid node: the mesh passes through it
     down = s.cast(np.array([[n, e, 0.0]]), np.array([[0.0, 0.0, 1.0]]), 100.0)[0]
     assert down == pytest.approx(s.truth.depth[112, 120], abs=1e-3)
+
+
+def test_grid_no_data_is_land_in_the_true_world(tmp_path):
+    """As in planning, no-data is rock: an island of no-data in a flat 30 m grid is a wall
+    the horizontal sonar sees, from the seabed up through the surface."""
+    n = e = np.arange(0.0, 101.0, 2.0)
+    N, E = np.meshgrid(n, e, indexing="ij")
+    depth = np.full(N.shape, 30.0)
+    depth[np.hypot(N - 50.0, E - 50.0) < 20.0] = np.nan  # the island, r ≈ 20 m
+    path = tmp_path / "island.asc"
+    with open(path, "w") as f:
+        f.write(f"ncols {len(e)}\nnrows {len(n)}\nxllcorner -1\nyllcorner -1\ncellsize 2\n")
+        f.write("NODATA_value -9999\n")
+        z = np.nan_to_num(-depth, nan=-9999.0)[::-1]  # rows from the north
+        np.savetxt(f, z, fmt="%.1f")
+    world = load_world(WorldConfig(source=str(path)), tmp_path, np.random.default_rng(0))
+    for d in (2.0, 15.0, 29.0):  # near the surface, mid-water, just above the seabed
+        eta = np.array([50.0, 5.0, d, 0.5 * math.pi])  # west of it, heading east
+        dist = world.following_distance(eta, "horizontal", 40.0)
+        assert 22.0 < dist < 27.0, (d, dist)  # the wall lies 1–2 cells inside r = 20 m
