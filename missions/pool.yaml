@@ -137,6 +137,7 @@ executor:
   dt_s: 0.1
   loop_timeout_s: 3600.0
   mission_timeout_s: 14400.0
+  timeout_factor: 3.0
   approach_timeout_s: 600.0
   closure_radius_m: 0.75  # the loop is only 2.8 x 5 m: 2 m would reach the next corner
   closure_min_fraction: 0.8

@@ -47,9 +47,11 @@ Coverage missions (``type: coverage``), states and rules:
     laps are flown per closed loop. An open edge (``closed: false``) is followed until the
     estimated position is within ``closure_radius_m`` of the path's last point (after (1) with
     half the fraction and (2)), or until the follower gives up its recovery circle (the
-    profile ended). A loop not finished within ``executor.loop_timeout_s`` is abandoned
-    (``loop_timeout``); a closed loop whose profile is lost for good is abandoned
-    (``profile_lost``).
+    profile ended). A loop not finished within ``executor.loop_timeout_s`` (or
+    ``timeout_factor`` × its planned duration, if longer) is abandoned (``loop_timeout``); a
+    closed loop whose profile is lost for good is abandoned (``profile_lost``). From an
+    abandoned loop the vehicle first returns to the loop's end along its planned path
+    (``way_back``), since the next transit was planned from there.
 ``surface``
     After the last loop, rise vertically at transit speed holding the heading until the
     estimated depth is shallower than ``executor.surface_depth_m``, then ``done``. While a
@@ -70,7 +72,8 @@ following, a cross-track hold (:class:`~auvcover.control.hold.CrossTrackHold`) c
 sway, which the vertical follower leaves free, to keep the vehicle on the transect's line
 against the current. The transect counts as the mission's one loop.
 
-The mission is aborted (``aborted``) after ``executor.mission_timeout_s``.
+The mission is aborted (``aborted``) after ``executor.mission_timeout_s``, or
+``timeout_factor`` × its planned duration if that is longer.
 """
 
 from __future__ import annotations
@@ -81,6 +84,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import shapely
 
 from ..control.hold import CrossTrackHold, DepthHold, goto_setpoint, heading_rate
 from ..control.horizontal import RECOVERY, HorizontalFollower
@@ -157,6 +161,10 @@ class Executor(ABC):
         self.reason = ""
         self.events: list[tuple[str, dict[str, Any]]] = []
         self._limits = vehicle_limits(mission.vehicle)
+        #: the mission is aborted after this long [s] (``mission_timeout_s`` or more)
+        self.mission_timeout_s = max(
+            self.cfg.mission_timeout_s, self.cfg.timeout_factor * expected_duration(mission)
+        )
         dc = mission.control.depth
         self._heading_kp = dc.heading_kp
         self._r_max = math.radians(dc.heading_rate_max_degps)
@@ -231,7 +239,7 @@ class Executor(ABC):
         """
         if self.finished:
             return np.zeros(4)
-        if t >= self.cfg.mission_timeout_s:
+        if t >= self.mission_timeout_s:
             self.abort(t, "mission_timeout")
             return np.zeros(4)
         return self._step(t, dt, eta, estimates)
@@ -239,6 +247,17 @@ class Executor(ABC):
     @abstractmethod
     def _step(self, t: float, dt: float, eta: np.ndarray, estimates: dict[str, Any]) -> np.ndarray:
         """The state machine of the mission type."""
+
+
+def expected_duration(mission: Mission) -> float:
+    """Planned duration of ``mission`` [s]: the plan's estimate × laps, or the transect's
+    length at the advance speed."""
+    if mission.plan is not None:
+        if mission.plan.estimated_duration_s > 0:
+            return mission.plan.estimated_duration_s * mission.executor.laps
+        speed = mission.control.horizontal.sway_speed_mps
+        return sum(lp.length_m for lp in mission.plan.loops) * mission.executor.laps / speed
+    return mission.transect.length_m / mission.control.vertical.advance_speed_mps
 
 
 class CoverageExecutor(Executor):
@@ -270,13 +289,20 @@ class CoverageExecutor(Executor):
             return wp
         return end[None, :]
 
-    def _begin_transit(self, i: int, t: float, first: bool = False) -> None:
+    def _begin_transit(
+        self, i: int, t: float, first: bool = False, way_back: np.ndarray | None = None
+    ) -> None:
         self.loop_index = i
         self.lap = 0
         self._wp = self._waypoints(i)
         # the first waypoint of a transit is where the previous one ended; skip it unless it
         # is the only one
         self._wp_i = 1 if len(self._wp) > 1 else 0
+        if way_back is not None and len(way_back):
+            # an abandoned loop: back to its end along its path first, then the transit
+            self._wp = np.vstack([way_back, self._wp[self._wp_i :]])
+            self._wp_i = 0
+            self.events.append(("way_back", {"waypoints": len(way_back)}))
         self._t_phase = t
         self.reset_map = True
         self.follower.reset()
@@ -428,9 +454,9 @@ class CoverageExecutor(Executor):
         p = (float(eta[0]), float(eta[1]))
         self._travelled += math.hypot(p[0] - self._last_p[0], p[1] - self._last_p[1])
         self._last_p = p
-        if t - self._t_loop > self.cfg.loop_timeout_s:
+        if t - self._t_loop > self._loop_timeout(loop):
             self.events.append(("loop_timeout", {"loop": self.loop_index, "lap": self.lap}))
-            self._next_loop(t)
+            self._next_loop(t, way_back=self._way_back(loop, eta))
             return np.zeros(4)
         if self._closure(loop, p):
             self.events.append(
@@ -455,9 +481,10 @@ class CoverageExecutor(Executor):
                     ("loop_complete", {"loop": self.loop_index, "lap": self.lap, "edge_end": True})
                 )
                 self.completed_loops += 1
+                self._next_loop(t)
             else:
                 self.events.append(("profile_lost", {"loop": self.loop_index}))
-            self._next_loop(t)
+                self._next_loop(t, way_back=self._way_back(loop, eta))
             return np.zeros(4)
         front = est.get("front", UNDETECTED)
         right = est.get("right", UNDETECTED)
@@ -475,10 +502,32 @@ class CoverageExecutor(Executor):
         w = self.depth_hold.step(loop.depth_m, float(eta[2]), dt)
         return self._merge(sp, Setpoint(w=w, source="depth"))
 
-    def _next_loop(self, t: float) -> None:
+    def _loop_timeout(self, loop: Loop) -> float:
+        laps = self.cfg.laps if loop.closed else 1
+        planned = loop.length_m * laps / self.mission.control.horizontal.sway_speed_mps
+        return max(self.cfg.loop_timeout_s, self.cfg.timeout_factor * planned)
+
+    def _way_back(self, loop: Loop, eta: np.ndarray) -> np.ndarray:
+        """Waypoints (k, 3) back to the end of an abandoned loop along its planned path.
+
+        The next transit was planned from the loop's end; from anywhere else a straight
+        line to it may cross the structure (a 3.8 km loop round an island, abandoned
+        half-way). The path lies Ω off the prior and clear of its seabed, so the vehicle
+        returns along it, the shorter way round for a closed loop, simplified to 1 m.
+        """
+        path = np.asarray(loop.path, dtype=float)
+        i = int(np.argmin(np.hypot(path[:, 0] - eta[0], path[:, 1] - eta[1])))
+        seg = np.hypot(*np.diff(path, axis=0).T)
+        ahead = float(seg[i:].sum())
+        back = path[i::-1] if loop.closed and float(seg[:i].sum()) < ahead else path[i:]
+        if len(back) > 2:
+            back = np.asarray(shapely.simplify(shapely.LineString(back), 1.0).coords)
+        return np.column_stack([back, np.full(len(back), loop.depth_m)])
+
+    def _next_loop(self, t: float, way_back: np.ndarray | None = None) -> None:
         nxt = self.loop_index + 1
         if nxt < len(self.plan.loops):
-            self._begin_transit(nxt, t)
+            self._begin_transit(nxt, t, way_back=way_back)
         else:
             self._set_state("surface", t)
             self.behaviour = "surface"
@@ -508,6 +557,7 @@ class TransectExecutor(Executor):
         self.loop_index = -1
         self.heading_rad = math.radians(tr.heading_deg)
         self._cos_h, self._sin_h = math.cos(self.heading_rad), math.sin(self.heading_rad)
+        self._planned_s = expected_duration(mission)
         self._surface_heading = self.heading_rad
         vc = mission.control.vertical
         self.follower = VerticalFollower(
@@ -559,7 +609,7 @@ class TransectExecutor(Executor):
                 self.events.append(("loop_complete", detail))
                 self.completed_loops = 1
                 self._end_follow(t)
-            elif t - self._t_loop > cfg.loop_timeout_s:
+            elif t - self._t_loop > max(cfg.loop_timeout_s, cfg.timeout_factor * self._planned_s):
                 self.events.append(("loop_timeout", {"loop": 0, "lap": 0}))
                 self._end_follow(t)
             else:

@@ -53,6 +53,11 @@ class ExecutorConfig:
         3600.0, doc="a loop not closed after this long is abandoned", gt=0.0
     )
     mission_timeout_s: float = field(14400.0, doc="the mission is aborted after this long", gt=0.0)
+    timeout_factor: float = field(
+        3.0,
+        doc="the loop and mission timeouts are at least this many times the planned duration (a loop's length × laps over the sway speed; the whole plan's estimate × laps)",
+        ge=1.0,
+    )
     approach_timeout_s: float = field(
         600.0, doc="give up approaching a start point after this long", gt=0.0
     )

@@ -52,7 +52,7 @@ import numpy as np
 from ..errors import SimulationError
 from ..estimation import ProfileEstimator
 from ..mapping import LocalMap
-from ..mission.executor import Executor, make_executor
+from ..mission.executor import Executor, expected_duration, make_executor
 from ..mission.schema import Mission, mission_to_mapping
 from ..planning.io import plan_to_mapping
 from ..recording.writer import Recorder
@@ -150,15 +150,6 @@ def _plan_polylines(mission: Mission) -> list[tuple[str, np.ndarray]]:
     for i, tr in enumerate(mission.plan.transits):
         out.append((f"transit{i}", np.asarray(tr.waypoints, dtype=float)))
     return out
-
-
-def _expected_duration(mission: Mission) -> float:
-    if mission.plan is not None:
-        if mission.plan.estimated_duration_s > 0:
-            return mission.plan.estimated_duration_s * mission.executor.laps
-        speed = mission.control.horizontal.sway_speed_mps
-        return sum(lp.length_m for lp in mission.plan.loops) * mission.executor.laps / speed
-    return mission.transect.length_m / mission.control.vertical.advance_speed_mps
 
 
 class _Safety:
@@ -368,9 +359,9 @@ def _run(
     est_period = mission.estimation.update_period_s
     log_period = 1.0 / mission.executor.log_rate_hz
     cloud_period = mission.executor.map_cloud_period_s
-    expected = _expected_duration(mission)
+    expected = expected_duration(mission)
     limit_t = math.inf if duration_s is None else float(duration_s)
-    timeout = mission.executor.mission_timeout_s
+    timeout = ex.mission_timeout_s
     next_est = 0.0
     next_log = 0.0
     next_cloud = cloud_period

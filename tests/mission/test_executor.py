@@ -8,7 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from auvcover.mission.executor import CoverageExecutor, TransectExecutor
+from auvcover.mission.executor import CoverageExecutor, TransectExecutor, expected_duration
 from auvcover.mission.schema import ExecutorConfig, Mission, TransectConfig
 from auvcover.planning.types import CoveragePlan, Loop, PlanParams, Transit
 from auvcover.testing import estimate as Est
@@ -53,11 +53,13 @@ def _follow_circle(ex: CoverageExecutor, radius: float, turns: float, dt: float 
     return kinds
 
 
-def _start_following(ex: CoverageExecutor) -> None:
+def _start_following(ex: CoverageExecutor) -> float:
+    """Put ``ex`` into following its first loop at t = 99 s; returns that time."""
     loop = ex.plan.loops[0]
     eta = np.array([loop.start[0], loop.start[1], 10.0, loop.start_heading_rad])
     ex._begin_follow(99.0, eta)
     ex.events.clear()
+    return 99.0
 
 
 def test_loop_closes_once_per_lap():
@@ -138,17 +140,32 @@ def test_early_approach_waits_for_depth():
     assert ex.state == "approach" and nu[0] == pytest.approx(0.0) and ex.reset_map
 
 
-def test_timeouts():
+def test_timeouts_scale_with_the_planned_duration():
     m = _circle_mission(loop_timeout_s=10.0)
-    ex = CoverageExecutor(m)
-    _start_following(ex)
     loop = m.plan.loops[0]
+    planned = loop.length_m / m.control.horizontal.sway_speed_mps  # one lap
+    assert planned > 10.0
     eta = np.array([loop.start[0], loop.start[1], 10.0, loop.start_heading_rad])
-    ex.step(120.0, 0.1, eta, {"front": Est(), "right": Est(detected=False)})
+    ests = {"front": Est(), "right": Est(detected=False)}
+    # a loop is given timeout_factor (3) × its planned duration when that exceeds 10 s
+    ex = CoverageExecutor(m)
+    t0 = _start_following(ex)
+    ex.step(t0 + 2.5 * planned, 0.1, eta, ests)
+    assert ex.state == "follow"
+    ex.step(t0 + 3.1 * planned, 0.1, eta, ests)
     assert ex.state == "surface" and ex.completed_loops == 0
     assert ("loop_timeout", {"loop": 0, "lap": 0}) in ex.events
-    ex2 = CoverageExecutor(replace(m, executor=replace(m.executor, mission_timeout_s=5.0)))
-    ex2.step(6.0, 0.1, eta, {})
+    # with a factor of 1, the 10 s floor or the planned duration, whichever is longer
+    one = replace(m, executor=replace(m.executor, timeout_factor=1.0))
+    ex1 = CoverageExecutor(one)
+    t0 = _start_following(ex1)
+    ex1.step(t0 + 1.1 * planned, 0.1, eta, ests)
+    assert ex1.state == "surface"
+    # the mission: max(mission_timeout_s, factor × the plan's estimate)
+    short = replace(m, executor=replace(m.executor, mission_timeout_s=5.0))
+    ex2 = CoverageExecutor(short)
+    assert ex2.mission_timeout_s == pytest.approx(3.0 * expected_duration(m))  # 942 s > 5 s
+    ex2.step(ex2.mission_timeout_s + 0.1, 0.1, eta, {})
     assert ex2.state == "aborted" and ex2.reason == "mission_timeout"
 
 
@@ -201,3 +218,31 @@ def test_open_edge_is_followed_to_its_end():
     # within closure_radius_m of the path's end, and not earlier
     assert 40.0 - ex.cfg.closure_radius_m - 0.3 <= done_at <= 40.0 + 0.3
     assert ex.completed_loops == 1 and ex.state == "surface"
+
+
+def test_abandoned_loop_returns_along_its_path_before_the_transit():
+    """A closed loop abandoned a third of the way round goes back to its end (= start) along
+    the planned path, the shorter way, not straight across the structure."""
+    m = _circle_mission(loop_timeout_s=10.0, timeout_factor=1.0)
+    m = replace(m, plan=replace(m.plan, loops=m.plan.loops * 2, transits=m.plan.transits * 2))
+    loop = m.plan.loops[0]
+    ex = CoverageExecutor(m)
+    t0 = _start_following(ex)
+    i = len(loop.path) // 3
+    here = loop.path[i]
+    eta = np.array([here[0], here[1], 10.0, 0.0])
+    planned = loop.length_m / m.control.horizontal.sway_speed_mps
+    ex.step(t0 + 1.1 * planned, 0.1, eta, {"front": Est(), "right": Est(detected=False)})
+    assert ex.state == "transit" and ex.loop_index == 1
+    wb = [d for k, d in ex.events if k == "way_back"]
+    assert len(wb) == 1
+    back = ex._wp[: wb[0]["waypoints"]]
+    # it starts where the vehicle is and ends at the loop's end, on the circle all along
+    assert np.hypot(*(back[0, :2] - here)) < 1e-6
+    assert np.hypot(*(back[-1, :2] - loop.path[-1])) < 1e-6
+    centre = loop.path[:-1].mean(axis=0)
+    r = np.hypot(*(loop.path[0] - centre))
+    assert np.allclose(np.hypot(*(back[:, :2] - centre).T), r, atol=0.05)
+    # the shorter way: a third of the circle, not two thirds
+    arc = np.hypot(*np.diff(back[:, :2], axis=0).T).sum()
+    assert arc == pytest.approx(loop.length_m / 3, rel=0.05)

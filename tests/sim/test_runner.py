@@ -90,7 +90,9 @@ def test_cli_run_json_and_exit_codes(pier, repo, tmp_path):
 
 def test_world_override_and_seed_streams(pier):
     short = dataclasses.replace(
-        pier, executor=dataclasses.replace(pier.executor, mission_timeout_s=5.0)
+        pier,
+        executor=dataclasses.replace(pier.executor, mission_timeout_s=5.0, timeout_factor=1.0),
+        plan=dataclasses.replace(pier.plan, estimated_duration_s=1.0),  # 5 s is the longer
     )
     res = run(short, None)
     assert res.aborted and res.reason == "mission_timeout" and res.log is None
