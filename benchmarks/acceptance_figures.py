@@ -2,18 +2,20 @@
 
 Run from the repository root::
 
-    python benchmarks/acceptance_figures.py
+    python benchmarks/acceptance_figures.py [--medes]
 
 Flies the seamount mission over seeds 0–4, the pier, the C-object transect, the shipped pool
 mission and the shared CIRS pool mesh (planned at 4 m, δh 1.5 m, with the tank set-up of
 ``missions/pool.yaml``), and prints loops, true distance error RMS / max, collisions, near
 misses, 90° turns, recoveries, ceiling turns, minimum clearance and real-time factor.
-``tests/test_acceptance_run.py`` asserts the bounds on the same cases.
+``tests/test_acceptance_run.py`` asserts the bounds on the same cases. ``--medes`` also plans
+the Medes Islands at Ω = 20 m and flies it (real coastline; about 4 minutes).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import sys
 import tempfile
 from pathlib import Path
 
@@ -25,6 +27,7 @@ from auvcover.sim.runner import MissionResult, run
 
 REPO = Path(__file__).resolve().parents[1]
 CIRS = REPO.parent / "shared" / "data" / "cirs_tank" / "cirs_tank.obj"
+MEDES = REPO.parent / "shared" / "data" / "medes_islands" / "medes_bathy_10m_utm31n.asc"
 
 
 def show(name: str, res: MissionResult) -> None:
@@ -68,6 +71,10 @@ def main() -> None:
             **{k: getattr(tank, k) for k in sections},
         )
         show("CIRS pool", run(cirs, Recorder(tmp / "cirs.mcap")))
+        if "--medes" in sys.argv:
+            # real coastline, not an acceptance case of the issue (about 4 min here)
+            medes = plan_file(str(MEDES), PlanParams(offset_m=20.0), tmp / "medes.yaml")
+            show("Medes, Ω = 20 m", run(load_mission(medes.mission_path), Recorder(tmp / "m.mcap")))
 
 
 if __name__ == "__main__":

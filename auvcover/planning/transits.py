@@ -54,18 +54,16 @@ def sample_polyline3d(wp: np.ndarray, step_m: float) -> np.ndarray:
     the nearest of the polyline's two ends as the 4th column [m]."""
     seg = np.diff(wp, axis=0)
     lens = np.linalg.norm(seg, axis=1)
-    pts, along = [wp[:1]], [np.zeros(1)]
-    s0 = 0.0
-    for a, d, L in zip(wp[:-1], seg, lens, strict=True):
-        if L == 0:
-            continue
-        n = max(int(np.ceil(L / step_m)), 1)
-        t = np.arange(1, n + 1) / n
-        pts.append(a + t[:, None] * d)
-        along.append(s0 + t * L)
-        s0 += L
-    p = np.concatenate(pts)
-    s = np.concatenate(along)
+    keep = lens > 0
+    a, d, L = wp[:-1][keep], seg[keep], lens[keep]
+    # n points per segment at t = 1/n … 1 (vectorised: long paths have ~10⁵ segments)
+    n = np.maximum(np.ceil(L / step_m).astype(np.int64), 1)
+    idx = np.repeat(np.arange(len(n)), n)
+    k = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n) + 1
+    t = k / n[idx]
+    start = np.concatenate([[0.0], np.cumsum(L)[:-1]]) if len(L) else np.zeros(0)
+    p = np.vstack([wp[:1], a[idx] + t[:, None] * d[idx]])
+    s = np.concatenate([[0.0], start[idx] + t * L[idx]])
     total = s[-1]
     # distance to the ends in 3D, not along the path, so a vertical climb counts as moving away
     d_end = np.minimum(np.linalg.norm(p - wp[0], axis=1), np.linalg.norm(p - wp[-1], axis=1))

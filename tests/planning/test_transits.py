@@ -48,3 +48,13 @@ def test_obstacle_breaking_the_surface_goes_around():
     # and is not much longer than the half circle around the grown island
     assert t.length_m < 2 * 25.0 * 1.25
     assert model.segment_clear(t.waypoints, 0.5)
+
+
+def test_sample_polyline3d_points_and_end_distances():
+    from auvcover.planning.transits import sample_polyline3d
+
+    wp = np.array([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [2.0, 0.0, 0.0], [2.0, 1.5, 0.0]])
+    s = sample_polyline3d(wp, 1.0)
+    # 2 points on the 2 m leg, none on the repeated vertex, 2 on the 1.5 m leg (0.75 m apart)
+    assert np.allclose(s[:, :3], [[0, 0, 0], [1, 0, 0], [2, 0, 0], [2, 0.75, 0], [2, 1.5, 0]])
+    assert np.allclose(s[:, 3], [0.0, 1.0, 1.5, 0.75, 0.0])
