@@ -431,6 +431,11 @@ def demo_cmd(
         help="Stop the simulated mission after this long [s] (loops then incomplete).",
     ),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="Only print where the report is."),
+    json_out: bool = typer.Option(
+        False,
+        "--json",
+        help="Print the paths, the run result and the headline figures as JSON to stdout.",
+    ),
 ) -> None:
     """Plan, run and report the embedded seamount (Ω 5 m, levels 33 and 31 m) end to end.
 
@@ -439,10 +444,23 @@ def demo_cmd(
     from .demo import run_demo
 
     def progress(stage: str) -> None:
-        if not quiet:
+        if not (quiet or json_out):
             console.print(f"[bold]{stage}[/]")
 
     result = run_demo(output, seed=seed, duration_s=duration_s, progress=progress)
+    if json_out:
+        emit_json(
+            {
+                "out_dir": str(result.out_dir),
+                "mission": str(result.mission_path),
+                "log": str(result.log_path),
+                "report_html": str(result.report_html),
+                "report_json": str(result.report_json),
+                "run": result.run.to_dict(),
+                "headline": dict(result.headline),
+            }
+        )
+        return
     if not quiet:
         for label, value in result.headline:
             console.print(f"  {label}: {value}", markup=False, highlight=False)

@@ -12,10 +12,13 @@ from auvcover.cli import app
 
 def test_demo_produces_the_report(tmp_path):
     out = tmp_path / "demo"
-    res = CliRunner().invoke(app, ["demo", "-o", str(out)])
+    res = CliRunner().invoke(app, ["demo", "-o", str(out), "--json"])
     assert res.exit_code == 0, res.output
     html = out / "report" / "report.html"
-    assert f"report: {html}" in res.stdout
+    summary = json.loads(res.stdout)  # stdout is the JSON document and nothing else
+    assert summary["report_html"] == str(html) and summary["log"] == str(out / "log.mcap")
+    assert summary["run"]["completed_loops"] == summary["run"]["planned_loops"] == 2
+    assert summary["run"]["collisions"] == 0
     for name in (
         "mission.yaml",
         "plan.png",
