@@ -19,7 +19,12 @@ Rules, in the order they are checked each step:
    centre: sway ``+Vy`` to starboard with yaw rate ``r = −Vy/δh`` (counter-clockwise seen
    from above, the turn that wraps a convex corner when the structure is on the left of the
    track). Estimates are ignored for ``recovery_min_sector_deg`` of arc, then the circle goes
-   on until the front region detects a profile again. After ``recovery_max_sector_deg`` the
+   on until the front region detects a profile again. **(choice)** Two safety exits end the
+   circle at once: a wall to starboard closer than δh (a concave corner reached while
+   circling: the 90° turn follows) and a frontal profile closer than δh − the distance
+   tolerance (on a real coast the circle, laid out round a point δh ahead, can swing the
+   hull into a rock beside the corner: measured 1.5 m from it on the Medes islands).
+   After ``recovery_max_sector_deg`` the
    follower reports the profile as lost (:attr:`HorizontalFollower.lost`).
 3. **Follow** (``follow``): with e_hf = δh − d̂ and the front slope ``a`` of the fit
    ``x = a·y + b`` (body frame, y to starboard), surge ``u = PI(−e_hf)`` (too far → forward),
@@ -153,7 +158,15 @@ class HorizontalFollower:
         elif self.mode == RECOVERY:
             self._rec_swept += abs(wrap_angle(psi - self._last_psi))
             self._last_psi = psi
-            if self._rec_swept >= self._rec_min and self.frontal(front):
+            turn_at = self.offset_m + self.cfg.turn_lead_s * self._v_cmd
+            wall_right = self.lateral(right) and right.d < turn_at
+            near = self.offset_m - self._dist_tol
+            wall_ahead = self.frontal(front) and front.d < near
+            if (
+                (self._rec_swept >= self._rec_min and self.frontal(front))
+                or wall_right
+                or wall_ahead
+            ):
                 self.mode = FOLLOW
                 self.surge_pi.reset()
                 self.yaw_pi.reset()

@@ -152,6 +152,23 @@ def test_recovery_traces_circle_of_radius_offset():
     assert kinds == ["recovery_start", "recovery_end"]
 
 
+def test_recovery_safety_exits_before_the_minimum_sector():
+    """A wall to starboard closer than δh ends the circle with the 90° turn; a frontal
+    profile closer than δh − tolerance ends it with following (both before the 30° sector
+    during which estimates are otherwise ignored)."""
+    cfg = HorizontalConfig(offset_m=4.0, distance_tolerance_m=0.5, recovery_min_sector_deg=30.0)
+    for ests, mode in (
+        ((NONE, Est(d=3.0)), TURN90),  # a wall 3 m to starboard
+        ((Est(d=3.2), NONE), FOLLOW),  # a frontal wall 3.2 m ahead (< 4 − 0.5)
+        ((Est(d=3.8), NONE), RECOVERY),  # 3.8 m ahead: within tolerance, ignored until 30°
+    ):
+        f = HorizontalFollower(cfg)
+        f.step(NONE, NONE, 0.0, 0.1, 0.0)  # lost: recovery starts
+        assert f.mode == RECOVERY
+        f.step(*ests, 0.01, 0.1, 0.1)  # 0.6° of arc swept
+        assert f.mode == mode, (ests, f.mode)
+
+
 def test_recovery_gives_up_after_max_sector():
     cfg = HorizontalConfig(offset_m=2.0, recovery_max_sector_deg=90.0)
     f = HorizontalFollower(cfg)
