@@ -1,6 +1,6 @@
 """Acceptance of issue 4 (profile following and mission execution), measured on the built-in
-worlds and the shared CIRS pool. Heavy: about 1 minute on the 2-core machine (the five seamount
-seeds take ~40 s)."""
+worlds, the shared CIRS pool and the Medes Islands. Heavy: about 3 minutes on the 2-core
+machine (the five seamount seeds take ~40 s, the Medes mission ~2 min)."""
 
 from __future__ import annotations
 
@@ -11,6 +11,8 @@ import numpy as np
 import pytest
 
 from auvcover.mission.schema import load_mission
+from auvcover.planning import PlanParams
+from auvcover.planning.export import plan_file
 from auvcover.recording import Recorder, read_log
 from auvcover.sim.runner import component_rngs, run
 from auvcover.sim.world import load_world
@@ -159,3 +161,18 @@ def _check_pool_two_laps(m, path):
     dist = np.linalg.norm(where[:, None, :] - corners[None], axis=2)
     assert np.bincount(dist.argmin(axis=1), minlength=4).tolist() == [2, 2, 2, 2]
     assert dist.min(axis=1).max() < 1.2, dist.min(axis=1)
+
+
+def test_medes_islands_flown_end_to_end(medes_asc, tmp_path):
+    """Real data: the Medes Islands planned at Ω = 20 m (the main island's 3.8 km loop and
+    the islet) and flown in the simulator, whose true world is the same grid with its
+    no-data as land. Both loops close without a collision or a near miss (about 2 min)."""
+    planned = plan_file(str(medes_asc), PlanParams(offset_m=20.0), tmp_path / "medes.yaml")
+    m = load_mission(planned.mission_path)
+    assert m.sonar.max_range_m == 32.0  # set by plan: 1.5 Ω + the hull length
+    res = run(m, None)
+    assert res.completed_loops == res.planned_loops == 2, res
+    assert res.collisions == 0 and res.near_misses == 0, res
+    assert res.min_clearance_m > 1.0
+    # δh = 20 m along a real coastline with inlets: metres, not the pool's decimetres
+    assert res.rms_true_error_m < 4.0, res
