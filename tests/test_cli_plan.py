@@ -233,3 +233,19 @@ def test_bad_set_exits_2_before_planning(item, needle, tmp_path):
     res = CliRunner().invoke(app, [*args, "--set", item])
     assert res.exit_code == 2 and needle in res.output, res.output
     assert "Traceback" not in res.output and not out.exists()
+
+
+def test_set_sonar_range_is_checked_against_the_planned_offset(tmp_path):
+    """The range needed depends on Ω: 8 m is enough at Ω = 1.5 m (1.5·1.5 + 1.5 = 3.75 m),
+    not at Ω = 5 m (9 m)."""
+    out = tmp_path / "m.yaml"
+    pool = ["plan", str(REPO / "bathymetry" / "pool.obj"), "--file-frame", "ned"]
+    pool += ["--levels-m", "4", "--offset-m", "1.5", "-o", str(out)]
+    res = CliRunner().invoke(app, [*pool, "--set", "sonar.max_range_m=8"])
+    assert res.exit_code == 0, res.output
+    assert load_mission(out).sonar.max_range_m == 8.0
+    out.unlink()
+    args = ["plan", str(REPO / "bathymetry" / "seamount.xyz"), "--levels-m", "33", "-o", str(out)]
+    res = CliRunner().invoke(app, [*args, "--set", "sonar.max_range_m=8"])
+    assert res.exit_code == 2 and "--set sonar.max_range_m: 8 m is too short" in res.output
+    assert not out.exists()

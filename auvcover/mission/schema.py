@@ -346,7 +346,7 @@ def _override_error(exc: MissionError, where: str) -> MissionError:
 
 
 def apply_overrides(
-    m: Mission, overrides: Sequence[str], *, where: str = "--set"
+    m: Mission, overrides: Sequence[str], *, where: str = "--set", check_range: bool = True
 ) -> tuple[Mission, dict[str, str]]:
     """Apply ``KEY=VALUE`` overrides (``sonar.step_deg=0.9``) to a mission's sections.
 
@@ -354,7 +354,8 @@ def apply_overrides(
     ``seed``; VALUE is read as YAML (numbers, ``true``, ``null``, ``[1, 2]``). A trailing
     ``# reason`` is returned, to be written as a comment on that key by
     :func:`dump_mission`. Every value is validated like the mission file; errors name
-    ``where`` and the key path. The ``plan`` is computed, not overridden: use the planning
+    ``where`` and the key path. ``check_range=False`` skips the check of the sonar range
+    against the offset (for checking values before the mission they go into exists). The ``plan`` is computed, not overridden: use the planning
     options.
 
     Returns
@@ -415,7 +416,7 @@ def apply_overrides(
     if "seed" in top:
         changes["seed"] = _check_seed(top["seed"], f"{where} seed")
     out = replace(m, **changes)
-    if sections:
+    if sections and check_range:
         check_sonar_range(out, f"{where} sonar.max_range_m")
     return out, comments
 

@@ -178,7 +178,7 @@ def plan_file(
     plot_path = check_output_path(plot, "--plot") if plot else None
     geojson_path = check_output_path(geojson, "--geojson") if geojson else None
     if overrides:  # fail on a bad --set before the (possibly long) planning
-        apply_overrides(Mission(), overrides)
+        apply_overrides(Mission(), overrides, check_range=False)
     bathy = load(source, z_is_depth=z_is_depth, file_frame=file_frame)
     cplan = plan(bathy, params)
     stem = Path(source).stem if not source.startswith("builtin:") else source.split(":", 1)[1]
