@@ -24,6 +24,8 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    # help texts carry units in brackets ("[m]"): not rich markup tags
+    rich_markup_mode=None,
 )
 #: human-readable output goes to stderr so that --json stdout stays clean
 console = Console(stderr=True)

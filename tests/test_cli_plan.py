@@ -249,3 +249,12 @@ def test_set_sonar_range_is_checked_against_the_planned_offset(tmp_path):
     res = CliRunner().invoke(app, [*args, "--set", "sonar.max_range_m=8"])
     assert res.exit_code == 2 and "--set sonar.max_range_m: 8 m is too short" in res.output
     assert not out.exists()
+
+
+def test_help_keeps_the_units():
+    """Help texts carry units in brackets; they are not swallowed as markup tags."""
+    res = CliRunner().invoke(app, ["plan", "--help"])
+    assert res.exit_code == 0
+    assert "distance kept from the structure [m]" in " ".join(res.output.split())
+    res = CliRunner().invoke(app, ["run", "--help"])
+    assert "simulated time [s]" in " ".join(res.output.split())
