@@ -14,6 +14,7 @@ from typing import Any
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 from . import __version__
 from .errors import AuvcoverError
@@ -54,7 +55,9 @@ def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
         try:
             return fn(*args, **kwargs)
         except AuvcoverError as exc:
-            console.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
+            console.print(
+                f"[bold red]error:[/] {escape(str(exc))}", highlight=False, soft_wrap=True
+            )
             raise typer.Exit(exc.exit_code) from None
         except KeyboardInterrupt:
             console.print("[bold red]interrupted[/]")
@@ -226,16 +229,16 @@ def plan_cmd(
     console.print(table)
     console.print(
         f"total {cp.total_path_m:.0f} m, about {cp.estimated_duration_s / 60:.1f} min; "
-        f"mission: {res.mission_path}",
+        f"mission: {escape(str(res.mission_path))}",
         highlight=False,
     )
     for path in (res.plot_path, res.geojson_path):
         if path is not None:
-            console.print(f"wrote {path}", highlight=False)
+            console.print(f"wrote {escape(str(path))}", highlight=False)
     for msg in cp.dropped:
-        console.print(f"[yellow]dropped:[/] {msg}", highlight=False)
+        console.print(f"[yellow]dropped:[/] {escape(msg)}", highlight=False)
     for msg in cp.warnings:
-        console.print(f"[yellow]warning:[/] {msg}", highlight=False)
+        console.print(f"[yellow]warning:[/] {escape(msg)}", highlight=False)
 
 
 @app.command("run")
@@ -409,8 +412,8 @@ def report_cmd(
         for label, value in headline_rows(doc):
             table.add_row(Text(label), Text(value))
         console.print(table)
-        console.print(f"world: {source}")
-        console.print(f"report: {paths['html']}")
+        console.print(f"world: {escape(str(source))}")
+        console.print(f"report: {escape(str(paths['html']))}")
     failed = [r for r in results if r.failed]
     for r in results:
         if not quiet or r.failed:
@@ -447,7 +450,7 @@ def demo_cmd(
 
     def progress(stage: str) -> None:
         if not (quiet or json_out):
-            console.print(f"[bold]{stage}[/]")
+            console.print(f"[bold]{escape(stage)}[/]")
 
     result = run_demo(output, seed=seed, duration_s=duration_s, progress=progress)
     if json_out:

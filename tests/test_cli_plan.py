@@ -258,3 +258,12 @@ def test_help_keeps_the_units():
     assert "distance kept from the structure [m]" in " ".join(res.output.split())
     res = CliRunner().invoke(app, ["run", "--help"])
     assert "simulated time [s]" in " ".join(res.output.split())
+
+
+def test_error_messages_keep_bracketed_text(tmp_path):
+    """Error text is not rich markup: '[easting, northing, elevation]' must reach the user."""
+    bad = tmp_path / "m.yaml"
+    bad.write_text("schema: auvcover/mission/1\ntype: coverage\norigin: [1, 2]\n")
+    res = CliRunner().invoke(app, ["run", str(bad), "-o", str(tmp_path / "x.mcap")])
+    assert res.exit_code == 2
+    assert "expected [easting, northing, elevation] in metres" in " ".join(res.output.split())
