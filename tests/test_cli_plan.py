@@ -267,3 +267,12 @@ def test_error_messages_keep_bracketed_text(tmp_path):
     res = CliRunner().invoke(app, ["run", str(bad), "-o", str(tmp_path / "x.mcap")])
     assert res.exit_code == 2
     assert "expected [easting, northing, elevation] in metres" in " ".join(res.output.split())
+
+
+def test_set_hash_without_space_is_part_of_the_value(tmp_path):
+    out = tmp_path / "m.yaml"
+    args = ["plan", str(REPO / "bathymetry" / "seamount.xyz"), "--levels-m", "33", "-o", str(out)]
+    res = CliRunner().invoke(app, [*args, "--quiet", "--set", "name=site#3 # the third site"])
+    assert res.exit_code == 0, res.output
+    assert load_mission(out).name == "site#3"
+    assert "name: site#3  # the third site\n" in out.read_text()

@@ -366,7 +366,9 @@ def apply_overrides(
     sections: dict[str, Any] = {}
     top: dict[str, Any] = {}
     for item in overrides:
-        text, _, reason = item.partition("#")
+        # a comment starts at " #", as in YAML: "name=site#3" keeps its "#"
+        mt = re.search(r"\s#", item)
+        text, reason = (item[: mt.start()], item[mt.end() :]) if mt else (item, "")
         key, eq, raw = text.strip().partition("=")
         key = key.strip()
         if not eq or not key:
