@@ -126,6 +126,18 @@ def plan_cmd(
     sonar_max_range_m: float | None = typer.Option(
         None, "--sonar-max-range-m", help="Sonar maximum range written to the mission [m]."
     ),
+    seabed_clearance_m: float | None = typer.Option(
+        None,
+        "--seabed-clearance-m",
+        help="A path should stay this far from the seabed under and beside it [m] "
+        "(default 1.0: the hull's half height plus the safety margin); 0: no check.",
+    ),
+    max_seabed_fraction: float | None = typer.Option(
+        None,
+        "--max-seabed-fraction",
+        help="Drop a path closer than the seabed clearance over more than this fraction of "
+        "its length (default 0.2; 0: any part). A smaller fraction is only reported.",
+    ),
     plot: str | None = typer.Option(
         None, "--plot", help="Write the plan figure (top and side view), e.g. plan.png."
     ),
@@ -178,6 +190,14 @@ def plan_cmd(
         launch_ne_m=None if launch_n_m is None else (launch_n_m, launch_e_m),
         order=order,
         edge_order=edge_order,
+        **{
+            k: v
+            for k, v in (
+                ("seabed_clearance_m", seabed_clearance_m),
+                ("max_seabed_fraction", max_seabed_fraction),
+            )
+            if v is not None
+        },
     )
     if edge_order not in ("greedy-2opt", "greedy"):
         raise PlanningError(

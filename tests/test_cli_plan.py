@@ -276,3 +276,18 @@ def test_set_hash_without_space_is_part_of_the_value(tmp_path):
     assert res.exit_code == 0, res.output
     assert load_mission(out).name == "site#3"
     assert "name: site#3  # the third site\n" in out.read_text()
+
+
+def test_seabed_options_validated_and_their_help_matches_the_defaults():
+    from auvcover.planning import PlanParams
+
+    args = ["plan", str(REPO / "bathymetry" / "seamount.xyz"), "--levels-m", "33"]
+    res = CliRunner().invoke(app, [*args, "--max-seabed-fraction", "2"])
+    assert res.exit_code == 2
+    assert "--max-seabed-fraction: the fraction must be in [0, 1], got 2" in res.output
+    res = CliRunner().invoke(app, [*args, "--seabed-clearance-m", "-1"])
+    assert res.exit_code == 2 and "--seabed-clearance-m" in res.output
+    text = " ".join(CliRunner().invoke(app, ["plan", "--help"]).output.split())
+    d = PlanParams()
+    assert f"(default {d.seabed_clearance_m:.1f}: the hull's half height" in text
+    assert f"(default {d.max_seabed_fraction:g}; 0: any part)" in text

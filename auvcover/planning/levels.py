@@ -56,6 +56,18 @@ def validate_params(params: PlanParams) -> None:
             params.transit_step_m,
         ),
         (params.arc_segments >= 1, "arc_segments", "must be >= 1", params.arc_segments),
+        (
+            params.seabed_clearance_m >= 0,
+            "--seabed-clearance-m",
+            "the clearance must be >= 0 m",
+            params.seabed_clearance_m,
+        ),
+        (
+            0.0 <= params.max_seabed_fraction <= 1.0,
+            "--max-seabed-fraction",
+            "the fraction must be in [0, 1]",
+            params.max_seabed_fraction,
+        ),
     ]
     for ok, where, what, value in checks:
         if not ok:
