@@ -136,7 +136,7 @@ def plan_cmd(
         None,
         "--max-seabed-fraction",
         help="Drop a path closer than the seabed clearance over more than this fraction of "
-        "its length (default 0.2; 0: any part). A smaller fraction is only reported.",
+        "its length (default 0.05; 0: any part). A smaller fraction is only reported.",
     ),
     plot: str | None = typer.Option(
         None, "--plot", help="Write the plan figure (top and side view), e.g. plan.png."

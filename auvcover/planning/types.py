@@ -77,7 +77,7 @@ class PlanParams:
     side_probe_m: float = 0.02
     report_uncovered_fraction: float = 0.1
     seabed_clearance_m: float = 1.0
-    max_seabed_fraction: float = 0.2
+    max_seabed_fraction: float = 0.05
 
 
 @dataclass(frozen=True, eq=False)

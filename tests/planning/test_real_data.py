@@ -34,22 +34,22 @@ def test_cirs_pool_at_4m_one_clockwise_loop(cirs_tank_obj):
 def test_medes_keeps_only_paths_clear_of_the_seabed(medes_asc):
     """Medes' flanks are gentle: at Ω = 5 m many paths run within the 1 m seabed clearance
     (the seabed Ω beyond a contour is barely deeper than the level). They are dropped with the
-    reason; what is kept is clear of the seabed over at least 80% of its length."""
+    reason; what is kept is clear of the seabed over at least 95% of its length."""
     b = load(medes_asc)
     p = plan(b, PlanParams(offset_m=5.0))
     assert p.delta_lambda_m == pytest.approx(5.7735, abs=1e-4)
-    # five levels by Δλ; the two shallowest (8.9 and 3.1 m) have no path clear of the seabed
-    assert p.levels_m == pytest.approx((26.20, 20.43, 14.65), abs=0.01)
-    for d in ("8.88025", "3.10675"):
+    # five levels by Δλ; the three shallowest have no path clear of the seabed
+    assert p.levels_m == pytest.approx((26.20, 20.43), abs=0.01)
+    for d in ("14.6538", "8.88025", "3.10675"):
         assert f"level {d} m: no followable path at Ω = 5 m" in p.dropped
     seabed_drops = [d for d in p.dropped if "of the seabed over" in d]
     assert len(seabed_drops) >= 10
     model = make_clearance(b, p.params.seabed_clearance_m, p.params.transit_step_m)
     for lp in p.loops:
         frac = seabed_fraction(model, lp.path, lp.depth_m, p.params.transit_step_m)
-        assert frac <= 0.2
+        assert frac <= 0.05
     # what remains is the steep islet to the north: one closed loop per level
-    assert [lp.closed for lp in p.loops] == [True, True, True]
+    assert [lp.closed for lp in p.loops] == [True, True]
     assert all(np.hypot(*(lp.start - [1740.0, 1000.0])) < 30.0 for lp in p.loops)
     # every transit resolved, none kept straight through rock
     assert not [w for w in p.warnings if "kept straight" in w]
