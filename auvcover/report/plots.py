@@ -11,6 +11,7 @@ Plots use map axes east → right, north → up, and depth increasing downwards.
 from __future__ import annotations
 
 import io
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -34,6 +35,7 @@ __all__ = [
     "FIGURES",
     "plot_distance_slope",
     "plot_top_view",
+    "plot_side_view",
     "plot_3d",
     "plot_error_histograms",
     "plot_coverage_map",
@@ -48,6 +50,7 @@ __all__ = [
 FIGURES: dict[str, str] = {
     "distance_slope": "Distance to the profile and slope against time; δ band and behaviours shaded (paper Figs. 18, 21, 22).",
     "top_view": "Top view: true and estimated trajectories over the true bathymetry, planned loops (paper Fig. 17).",
+    "side_view": "Transects: the true structure cut by the transect's vertical plane, with the true track coloured by behaviour and the navigation estimate (paper Fig. 19).",
     "view_3d": "3D view of the target surface (imaged faces coloured) and the true trajectory.",
     "error_histograms": "Histograms of the estimated and true distance errors and of the slope.",
     "coverage_map": "Coverage of the target surface unrolled around the structure: profile following against the overhead survey (paper Fig. 1).",
@@ -221,6 +224,53 @@ def plot_top_view(log: MissionLog, mesh, cfg: FigureConfig) -> Figure:
     return fig
 
 
+def plot_side_view(log: MissionLog, mesh, cfg: FigureConfig) -> Figure:
+    """A transect seen from the side: along-track distance from its start against depth.
+
+    The true world is cut by the transect's vertical plane (the structure the vehicle
+    followed); the tracks are projected onto that plane, the true one coloured by behaviour.
+    """
+    tr = log.meta["mission"]["transect"]
+    n0, e0 = (float(v) for v in tr["start_ne_m"])
+    psi = math.radians(float(tr["heading_deg"]))
+    c, s = math.cos(psi), math.sin(psi)
+    fig = _new((9, 5))
+    ax = fig.subplots()
+    if mesh is not None:
+        sec = mesh.section(plane_origin=[n0, e0, 0.0], plane_normal=[-s, c, 0.0])
+        if sec is not None:
+            for i, ent in enumerate(sec.discrete):
+                along = (ent[:, 0] - n0) * c + (ent[:, 1] - e0) * s
+                ax.plot(along, ent[:, 2], "k-", lw=1.0, label="structure" if i == 0 else None)
+    ep = np.asarray(log.est_pose, dtype=float)
+    ax.plot(
+        (ep[:, 0] - n0) * c + (ep[:, 1] - e0) * s,
+        ep[:, 2],
+        color="0.5",
+        lw=0.8,
+        label="navigation",
+    )
+    tp = np.asarray(log.true_pose, dtype=float)
+    along = (tp[:, 0] - n0) * c + (tp[:, 1] - e0) * s
+    for i, name in enumerate(dict.fromkeys(str(b) for b in log.behaviour)):
+        sel = log.behaviour == name
+        ax.plot(
+            along[sel],
+            tp[sel, 2],
+            ".",
+            ms=2,
+            color=_BEHAVIOUR_COLOURS[i % len(_BEHAVIOUR_COLOURS)],
+            label=f"true: {name}",
+        )
+    ax.invert_yaxis()
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel(f"along the transect (heading {math.degrees(psi):.0f}°) [m]")
+    ax.set_ylabel("depth [m]")
+    ax.legend(loc="best", fontsize=7, facecolor="0.9", markerscale=4)
+    ax.set_title("side view of the transect")
+    return fig
+
+
 def _subsample(n: int, k: int) -> np.ndarray:
     """Deterministic evenly spread subset of ``k`` out of ``n`` indices."""
     if n <= k:
@@ -391,6 +441,11 @@ def build_figures(rep: Report) -> dict[str, Figure]:
     figs = {
         "distance_slope": plot_distance_slope(rep.log, cfg),
         "top_view": plot_top_view(rep.log, rep.world_mesh, cfg),
+        **(
+            {"side_view": plot_side_view(rep.log, rep.world_mesh, cfg)}
+            if rep.log.meta.get("type") == "transect"
+            else {}
+        ),
         "view_3d": plot_3d(rep.log, rep.world_mesh, rep.coverage, cfg),
         "error_histograms": plot_error_histograms(rep.log, cfg),
     }

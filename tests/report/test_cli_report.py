@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 from mcap.writer import Writer
 from typer.testing import CliRunner
 
 from auvcover.cli import app
+from auvcover.report.config import FigureConfig
 
 runner = CliRunner()
 
@@ -121,3 +123,32 @@ def test_bad_format_and_output(circle_mcap, tmp_path):
         _run(circle_mcap, "-o", tmp_path / "rep", "--format", "gif"), "unknown figure format"
     )
     _assert_bad_input(_run(circle_mcap, "-o", tmp_path / "no" / "such" / "dir"), "does not exist")
+
+
+def test_transect_report_has_the_side_view(repo, tmp_path, circle_mcap):
+    """A transect's report adds the side view: the C object cut by the transect's plane
+    (along-track −24…56 m: the 80 m seabed slab, start at north −16 m) and the track on it."""
+    from auvcover.mission.schema import load_mission
+    from auvcover.recording import Recorder, read_log
+    from auvcover.report.plots import plot_side_view
+    from auvcover.sim.runner import run
+    from auvcover.sim.world import load_world
+
+    m = load_mission(repo / "missions" / "c_object.yaml")
+    log_path = tmp_path / "c.mcap"
+    run(m, Recorder(log_path), duration_s=60.0)
+    res = CliRunner().invoke(app, ["report", str(log_path), "-o", str(tmp_path / "r"), "-q"])
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "r" / "side_view.png").is_file()
+    world = load_world(m.world, m.base_dir, np.random.default_rng(0))
+    fig = plot_side_view(read_log(log_path), world.mesh, FigureConfig())
+    lines = fig.axes[0].get_lines()
+    structure = np.concatenate([ln.get_xdata() for ln in lines if ln.get_color() == "k"])
+    assert structure.min() == pytest.approx(-24.0, abs=0.01)
+    assert structure.max() == pytest.approx(56.0, abs=0.01)
+    track = np.concatenate([ln.get_xdata() for ln in lines if ln.get_label().startswith("true")])
+    assert -0.5 < track.min() and track.max() < 12.0  # 60 s: the seabed up to the lower arm
+    # a coverage mission has no side view
+    res = CliRunner().invoke(app, ["report", str(circle_mcap), "-o", str(tmp_path / "c"), "-q"])
+    assert res.exit_code == 0 and not (tmp_path / "c" / "side_view.png").exists()
+    assert (tmp_path / "c" / "top_view.png").is_file()
