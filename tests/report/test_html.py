@@ -14,6 +14,9 @@ import pytest
 from auvcover.report import report, write_report
 from auvcover.report.plots import FIGURES
 
+#: the figures of a coverage mission's report (the side view is for transects)
+COVERAGE_FIGURES = [name for name in FIGURES if name != "side_view"]
+
 CHROMIUM = shutil.which("chromium") or (
     "/usr/bin/chromium" if os.path.exists("/usr/bin/chromium") else None
 )
@@ -30,7 +33,7 @@ def html_path(tmp_path_factory, circle, small_cylinder):
 def test_html_self_contained_with_png_images(html_path):
     text = html_path.read_text(encoding="utf-8")
     images = _IMG.findall(text)
-    assert [name for name, _ in images] == list(FIGURES)
+    assert [name for name, _ in images] == COVERAGE_FIGURES
     for _, data in images:
         assert base64.b64decode(data)[:8] == b"\x89PNG\r\n\x1a\n"
     # nothing fetched from elsewhere
@@ -67,5 +70,5 @@ def test_html_loads_in_headless_chromium(html_path, tmp_path):
     dom = subprocess.run(cmd, capture_output=True, text=True, timeout=120, check=True).stdout
     assert "<h1>auvcover report: synthetic-cylinder</h1>" in dom
     widths = [int(w) for w in re.findall(r'data-natural-width="(\d+)"', dom)]
-    assert len(widths) == len(FIGURES)
+    assert len(widths) == len(COVERAGE_FIGURES)
     assert min(widths) > 300  # decoded, not broken images (width 0)
