@@ -244,10 +244,11 @@ def check_sonar_range(m: Mission, where: str) -> None:
     """The followed offset must lie well inside the sonar's range (at the end of the range
     the profile is seen by a few returns, if at all, and the approach never engages).
     ``where`` names the value (a file's key path or a flag)."""
-    offset = m.control.vertical.offset_m if m.type == "transect" else m.control.horizontal.offset_m
+    mode = "vertical" if m.type == "transect" else "horizontal"
+    offset = getattr(m.control, mode).offset_m
     need = sonar_range_needed(offset, m.vehicle)
     if m.sonar.max_range_m < need:
-        key = "control.vertical.offset_m" if m.type == "transect" else "control.horizontal.offset_m"
+        key = f"control.{mode}.offset_m"
         raise MissionError(
             f"{m.sonar.max_range_m:g} m is too short to follow at {key} = {offset:g} m: it needs "
             f"at least 1.5 offsets plus the hull length, {need:g} m",

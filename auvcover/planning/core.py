@@ -90,7 +90,11 @@ def plan(bathy: Bathymetry, params: PlanParams) -> CoveragePlan:
     dropped = list(dropped)
     warnings: list[str] = []
     model = make_clearance(bathy, params.clearance_m, params.transit_step_m)
-    seabed = make_clearance(bathy, max(params.seabed_clearance_m, 1e-3), params.transit_step_m)
+    seabed = (
+        make_clearance(bathy, params.seabed_clearance_m, params.transit_step_m)
+        if params.seabed_clearance_m > 0.0
+        else None  # the check is off
+    )
 
     per_level = []
     for depth in levels:
@@ -104,7 +108,7 @@ def plan(bathy: Bathymetry, params: PlanParams) -> CoveragePlan:
                     f"long at Ω = {omega:g} m (< {params.min_path_length_m:g} m), too small to follow"
                 )
                 continue
-            if params.seabed_clearance_m <= 0.0:
+            if seabed is None:
                 keep.append(p)
                 continue
             frac = seabed_fraction(seabed, p.points, float(depth), params.transit_step_m)

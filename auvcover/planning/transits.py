@@ -326,18 +326,19 @@ def _around(
     b: np.ndarray,
     rock_at: Callable[[float], BaseGeometry],
     margin_m: float,
-    top_m: float,
-    model: ClearanceModel | None = None,
-    step_m: float = 1.0,
+    model: ClearanceModel,
+    step_m: float,
 ) -> np.ndarray | None:
     """Waypoints going around the rock cross-section at a cruise depth, grown by
     ``margin_m`` (Ω: as far from the rock as the loops themselves), with vertical legs at the
-    ends, at 3/4 to 1 of that from it. The cruise depth is the shallower end's, or ``top_m``
-    when that fails (an end in a closed basin). On a seabed the rock above a depth lies inside
-    its cross-section at that depth, so the route keeps Ω from every wall; the seabed
-    *beyond* the cross-section may still lie just under the cruise depth (a flat sand plain
-    around an island), so with a ``model`` the route is raised to the deepest depth clear of
-    the prior all along it, by vertical legs at both ends."""
+    ends, at 3/4 to 1 of that from it. The cruise depth is the shallower end's, or one
+    clearance under the surface when that fails (an end in a closed basin). On a seabed the
+    rock above a depth lies inside its cross-section at that depth, so the route keeps Ω from
+    every wall; the seabed *beyond* the cross-section may still lie just under the cruise depth
+    (a flat sand plain around an island), so the route is raised to the deepest depth clear of
+    the prior (``model``, sampled every ``step_m``) all along it, by vertical legs at both
+    ends."""
+    top_m = model.clearance_m
     for depth in dict.fromkeys([min(a[2], b[2]), min(top_m, a[2], b[2])]):
         rock = rock_at(float(depth))
         if rock.is_empty:
@@ -350,15 +351,14 @@ def _around(
         )
         if route is None:
             continue
-        if model is not None:
-            # the deepest depth clear of the prior along the route (vertical legs excepted)
-            flat = np.column_stack([route, np.zeros(len(route))])
-            s = sample_polyline3d(flat, step_m)
-            clear = float(np.min(model.ceiling(s[:, :2]))) if len(s) else depth
-            if clear < depth:
-                # as deep as the prior allows, never shallower than just under the surface
-                # (the caller reports a route that is still not clear)
-                depth = max(clear, min(top_m, depth))
+        # the deepest depth clear of the prior along the route (vertical legs excepted)
+        flat = np.column_stack([route, np.zeros(len(route))])
+        s = sample_polyline3d(flat, step_m)
+        clear = float(np.min(model.ceiling(s[:, :2]))) if len(s) else depth
+        if clear < depth:
+            # as deep as the prior allows, never shallower than just under the surface
+            # (the caller reports a route that is still not clear)
+            depth = max(clear, min(top_m, depth))
         wp = np.column_stack([route, np.full(len(route), depth)])
         if a[2] > depth:
             wp = np.vstack([a, wp])
@@ -397,7 +397,7 @@ def plan_transit(
     if over is not None:
         options.append((over, "over"))
     else:
-        around = _around(a, b, rock_at, around_margin_m, model.clearance_m, model, step_m)
+        around = _around(a, b, rock_at, around_margin_m, model, step_m)
         if around is not None:
             options.append((around, "around"))
             if not model.segment_clear(around, step_m):
