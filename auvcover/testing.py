@@ -2,15 +2,35 @@
 
 :func:`estimate` builds a real :class:`~auvcover.estimation.ProfileEstimate` with defaults,
 so follower and executor tests feed exactly the type the runner feeds them.
+:func:`cirs_tank_mission` builds the paper's pool trial on the shared CIRS mesh, for the
+acceptance test and the acceptance figures alike.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import os
+from typing import TYPE_CHECKING
 
 from .estimation.profile import ProfileEstimate
 
-__all__ = ["estimate"]
+if TYPE_CHECKING:
+    from .mission.schema import Mission
+
+__all__ = ["estimate", "cirs_tank_mission"]
+
+#: the sections of the tank set-up that replace a planned mission's defaults
+_TANK_SECTIONS = (
+    "vehicle",
+    "current",
+    "navigation",
+    "sonar",
+    "mapping",
+    "estimation",
+    "control",
+    "executor",
+)
 
 
 def estimate(
@@ -27,4 +47,31 @@ def estimate(
     """A profile estimate: slope ``a``, intercept ``b`` [m], d̂ ``d`` [m], ``n`` cells."""
     return ProfileEstimate(
         region=region, t=t, a=a, b=b, d=d, n=n, t_newest=t_newest, detected=detected
+    )
+
+
+def cirs_tank_mission(
+    obj_path: str | os.PathLike[str],
+    out_dir: str | os.PathLike[str],
+    tank_mission: str | os.PathLike[str],
+) -> Mission:
+    """The paper's pool trial (§7.3: 4 m, δh 1.5 m) on the CIRS mesh ``obj_path`` (NED, z
+    down): planned into ``out_dir/cirs.yaml``, then every other section taken from the tank
+    set-up ``tank_mission`` (``missions/pool.yaml``: no GPS or current indoors, the sonar at
+    the hull's bottom, tank-sized regions and closure)."""
+    from .mission.schema import load_mission
+    from .planning import PlanParams
+    from .planning.export import plan_file
+
+    planned = plan_file(
+        str(obj_path),
+        PlanParams(offset_m=1.5, levels_m=(4.0,)),
+        os.path.join(out_dir, "cirs.yaml"),
+        name="cirs",
+        z_is_depth=True,
+        file_frame="ned",
+    )
+    tank = load_mission(tank_mission)
+    return dataclasses.replace(
+        load_mission(planned.mission_path), **{k: getattr(tank, k) for k in _TANK_SECTIONS}
     )

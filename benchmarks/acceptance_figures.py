@@ -14,7 +14,6 @@ the Medes Islands at Ω = 20 m and flies it (real coastline; about 4 minutes).
 
 from __future__ import annotations
 
-import dataclasses
 import sys
 import tempfile
 from pathlib import Path
@@ -24,6 +23,7 @@ from auvcover.planning import PlanParams
 from auvcover.planning.export import plan_file
 from auvcover.recording import Recorder
 from auvcover.sim.runner import MissionResult, run
+from auvcover.testing import cirs_tank_mission
 
 REPO = Path(__file__).resolve().parents[1]
 CIRS = REPO.parent / "shared" / "data" / "cirs_tank" / "cirs_tank.obj"
@@ -54,22 +54,7 @@ def main() -> None:
         if not CIRS.is_file():
             print(f"CIRS pool: {CIRS} is missing")
             return
-        planned = plan_file(
-            str(CIRS),
-            PlanParams(offset_m=1.5, levels_m=(4.0,)),
-            tmp / "cirs.yaml",
-            name="cirs",
-            z_is_depth=True,
-            file_frame="ned",
-        )
-        tank = load_mission(REPO / "missions" / "pool.yaml")
-        sections = ("vehicle", "current", "navigation", "sonar", "mapping", "estimation")
-        cirs = dataclasses.replace(
-            load_mission(planned.mission_path),
-            control=tank.control,
-            executor=tank.executor,
-            **{k: getattr(tank, k) for k in sections},
-        )
+        cirs = cirs_tank_mission(CIRS, tmp, REPO / "missions" / "pool.yaml")
         show("CIRS pool", run(cirs, Recorder(tmp / "cirs.mcap")))
         if "--medes" in sys.argv:
             # real coastline, not an acceptance case of the issue (about 4 min here)

@@ -16,6 +16,7 @@ from auvcover.planning.export import plan_file
 from auvcover.recording import Recorder, read_log
 from auvcover.sim.runner import component_rngs, run
 from auvcover.sim.world import load_world
+from auvcover.testing import cirs_tank_mission
 
 SEEDS = (0, 1, 2, 3, 4)
 
@@ -116,26 +117,7 @@ def test_cirs_pool_two_laps(cirs_tank_obj, repo, tmp_path):
     of each lap taken by the 90° turn. The plan is made on the CIRS mesh; every other section
     is the shipped tank set-up of missions/pool.yaml (no GPS or current indoors, sonar at the
     hull's bottom, tank-sized regions and closure; see the comments there)."""
-    from auvcover.planning import PlanParams
-    from auvcover.planning.export import plan_file
-
-    res_plan = plan_file(
-        str(cirs_tank_obj),
-        PlanParams(offset_m=1.5, levels_m=(4.0,)),
-        tmp_path / "cirs.yaml",
-        name="cirs",
-        z_is_depth=True,
-        file_frame="ned",
-    )
-    cirs = load_mission(res_plan.mission_path)
-    tank = load_mission(repo / "missions" / "pool.yaml")
-    sections = ("vehicle", "current", "navigation", "sonar", "mapping", "estimation")
-    m = dataclasses.replace(
-        cirs,
-        control=tank.control,
-        executor=tank.executor,
-        **{k: getattr(tank, k) for k in sections},
-    )
+    m = cirs_tank_mission(cirs_tank_obj, tmp_path, repo / "missions" / "pool.yaml")
     _check_pool_two_laps(m, tmp_path / "cirs.mcap")
 
 
