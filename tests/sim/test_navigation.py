@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -33,14 +34,7 @@ def straight_north(cfg, seed, steps, speed=1.0, depth=20.0, dt=0.1):
 
 @pytest.mark.parametrize("dist", [100.0, 400.0])
 def test_bias_and_scale_drift_grow_with_distance(dist):
-    cfg = NavigationConfig(
-        heading_noise_deg=0.0,
-        heading_bias_deg=0.3,
-        dvl_noise_mps=0.0,
-        dvl_scale_error=0.002,
-        dvl_dropout_prob=0.0,
-        depth_noise_m=0.0,
-    )
+    cfg = dataclasses.replace(QUIET, heading_bias_deg=0.3, dvl_scale_error=0.002)
     true, nav = straight_north(cfg, 0, round(dist / 0.1))
     b = math.radians(0.3)
     assert nav.eta[1] - true[1] == pytest.approx(dist * 1.002 * math.sin(b), rel=1e-6)
@@ -50,13 +44,8 @@ def test_bias_and_scale_drift_grow_with_distance(dist):
 
 def test_random_walk_matches_configured_noise():
     sig_psi, sig_v, steps, dt = 0.5, 0.02, 400, 0.1
-    cfg = NavigationConfig(
-        heading_noise_deg=sig_psi,
-        heading_bias_deg=0.0,
-        dvl_noise_mps=sig_v,
-        dvl_scale_error=0.0,
-        dvl_dropout_prob=0.0,
-        depth_noise_m=0.05,
+    cfg = dataclasses.replace(
+        QUIET, heading_noise_deg=sig_psi, dvl_noise_mps=sig_v, depth_noise_m=0.05
     )
     err, dz = [], []
     for seed in range(150):
