@@ -98,8 +98,13 @@ def test_c_object_bottom_cliff_ceiling(repo, tmp_path, seed):
     top = log.true_pose[(log.behaviour == "bottom") & follow & (log.true_pose[:, 2] < 10.0)]
     assert top[:, 0].min() < -3.0 and top[:, 0].max() > 2.0, top[[0, -1]]
     assert np.all(top[:, 2] > 7.0) and np.all(top[:, 2] < 9.6)
-    # the max is set by the in-place turns (the following plane sweeps sideways)
-    assert res.max_true_error_m < 4.2 and res.rms_true_error_m < 0.8, res
+    # the paper's bound; the in-place turns are not scored (no δ in force while the
+    # following plane sweeps sideways)
+    assert res.max_true_error_m < 1.5 and res.rms_true_error_m < 0.35, res
+    assert not np.isfinite(log.offset_m[log.behaviour == "turn180"]).any()
+    # the lower arm's top edge is crested without dithering between bottom and cliff: the
+    # ceiling comes within three bottom → cliff hand-overs (was up to 18 on seeds 2 and 4)
+    assert seq.index("ceiling") <= 6 and res.sim_time_s < 230.0, (seq, res.sim_time_s)
     assert res.near_misses <= 3 and res.min_clearance_m > 0.4, res
 
 

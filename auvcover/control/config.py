@@ -107,6 +107,11 @@ class VerticalConfig:
         doc="a ceiling left after being followed for less than this is no lip (a misdetection in a corner): the 180° turn is reverted without rising round it",
         ge=0.0,
     )
+    crest_timeout_s: float = field(
+        20.0,
+        doc="after a cliff is climbed over its top (its last cells lay wholly below the vehicle), a bottom farther than δv + handover_m (the level left behind) is no candidate for this long, or until a bottom within it engages: the vehicle holds its depth and advances onto the top instead of sinking back to the foot of the cliff; 0 disables",
+        ge=0.0,
+    )
     lip_backoff_mps: float = field(
         0.15,
         doc="surge speed backwards while rising round a ceiling's lip (keeps the hull off the lip while the face above it is not yet measurable)",

@@ -144,20 +144,26 @@ def select_behaviour(
     return best
 
 
+def _span_end_z(cliff: EstimateLike) -> float:
+    """Height [m, down] of the nearer end of a cliff fit's cells, 0 when they span the
+    vehicle's level: d̂ is the fit x = a·z + b evaluated at z = 0 when the cells span it, else
+    at the nearest end of their span, so this is (d̂ − b)/a. NaN for a vertical fit (a = 0, a
+    wall) or no fit."""
+    a = float(cliff.a)
+    if not abs(a) > _VERTICAL_FIT:
+        return math.nan
+    return (float(cliff.d) - float(cliff.b)) / a
+
+
 def _own_profile_edge_on(current: str, ahead: EstimateLike, level_m: float) -> bool:
     """True when the cliff fit ahead of ``bottom``/``ceiling`` is the followed profile itself,
     seen edge-on: the vehicle is closer to it than the cliff region's half-height, so the
     followed surface enters the cliff region, its cells lying wholly more than ``level_m`` [m]
-    below (bottom) or above (ceiling) the vehicle. A wall or a step's face ahead spans the
-    vehicle's level. d̂ is the fit x = a·z + b evaluated at z = 0 when the cells span it, else
-    at the nearest end of their span, so (d̂ − b)/a is 0 or that end's height; a vertical fit
-    (a = 0) is a wall."""
+    below (bottom) or above (ceiling) the vehicle (:func:`_span_end_z`). A wall or a step's
+    face ahead spans the vehicle's level."""
     if current not in ("bottom", "ceiling"):
         return False
-    a = float(ahead.a)
-    if not abs(a) > _VERTICAL_FIT:
-        return False  # also NaN
-    z_near = (float(ahead.d) - float(ahead.b)) / a
+    z_near = _span_end_z(ahead)
     return (z_near if current == "bottom" else -z_near) > level_m
 
 
@@ -212,6 +218,10 @@ class VerticalFollower:
         self._ceiling_since = math.inf
         self.lip_depth: float | None = None
         self.lip_rising = False
+        #: the followed cliff's cells lay wholly below the vehicle (its top is below)
+        self._cliff_below = False
+        #: time the vehicle climbed over a cliff's top (see ``crest_timeout_s``), or None
+        self._crest_since: float | None = None
 
     @property
     def heading_ref(self) -> float:
@@ -225,6 +235,23 @@ class VerticalFollower:
                 self._onset.setdefault(name, t)
             else:
                 self._onset.pop(name, None)
+
+    def _select(self, estimates: Mapping[str, EstimateLike], ahead_m: float) -> str:
+        if self._crest_since is not None:
+            # over a cliff's top: the bottom region still sees the level left behind; only a
+            # profile within hand-over distance is a candidate, holding depth (search)
+            # carries the vehicle onto the top
+            estimates = {n: e for n, e in estimates.items() if float(e.d) <= ahead_m}
+        return select_behaviour(
+            estimates,
+            self._onset,
+            self.cfg.mux_rule,
+            self._max_slope,
+            self.active,
+            self.cfg.mux_hysteresis_m,
+            ahead_m,
+            self.cfg.edge_on_level_m,
+        )
 
     def step(
         self, estimates: Mapping[str, EstimateLike], psi: float, depth_m: float, dt: float, t: float
@@ -267,16 +294,26 @@ class VerticalFollower:
             # the ceiling region sees the lip just left from outside: no candidate until the
             # vehicle follows the top of the object
             estimates = {n: e for n, e in estimates.items() if n != "ceiling"}
-        chosen = select_behaviour(
-            estimates,
-            self._onset,
-            self.cfg.mux_rule,
-            self._max_slope,
-            self.active,
-            self.cfg.mux_hysteresis_m,
-            self.offset_m + self.cfg.handover_m,
-            self.cfg.edge_on_level_m,
-        )
+        ahead_m = self.offset_m + self.cfg.handover_m
+        if self._crest_since is not None and t - self._crest_since > self.cfg.crest_timeout_s:
+            self._crest_since = None
+        chosen = self._select(estimates, ahead_m)
+        if (
+            self._crest_since is None
+            and self.active == "cliff"
+            and chosen in ("bottom", "search")
+            and self._cliff_below
+            and self.cfg.crest_timeout_s > 0.0
+        ):
+            # the cliff ended below the vehicle: it has climbed over the top
+            self._crest_since = t
+            self.events.append(("crest", {"depth_m": round(depth_m, 3)}))
+            chosen = self._select(estimates, ahead_m)
+        if chosen == "ceiling" or (
+            chosen == "bottom"
+            and float(estimates["bottom"].d) <= self.offset_m + self.cfg.mux_hysteresis_m
+        ):
+            self._crest_since = None  # on the top (or under a ceiling): the crest is over
         if (chosen == "ceiling") != self.flipped:
             self.flipped = chosen == "ceiling"
             followed = t - self._ceiling_since >= self.cfg.lip_min_follow_s
@@ -338,8 +375,12 @@ class VerticalFollower:
         n = math.sqrt(1.0 + a * a)
         adv = v_adv * max(0.0, 1.0 - abs(err) / self.offset_m) / n
         if chosen == "bottom":
-            return Setpoint(adv, 0.0, adv * a + self.z_pi.update(err, dt), r, "bottom")
+            w = adv * a + self.z_pi.update(err, dt)
+            if self._crest_since is not None:
+                w = min(w, 0.0)  # over a crest the far part of the region is the level below
+            return Setpoint(adv, 0.0, w, r, "bottom")
         if chosen == "cliff":
+            self._cliff_below = _span_end_z(est) > 0.0  # its top is below
             u = self.x_pi.update(err, dt)
             if steep:
                 # the fit mixes the face with the step's top and d̂ reads long: climb, back

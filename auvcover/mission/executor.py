@@ -618,7 +618,9 @@ class TransectExecutor(Executor):
                 self.events.extend(f.events)
                 f.events.clear()
                 self.behaviour = f.behaviour
-                self.offset_m = f.offset_m
+                # no δ is in force while the vehicle turns in place: the following plane
+                # sweeps across the structure, its distances say nothing of the profile
+                self.offset_m = _NAN if f.behaviour == "turn180" else f.offset_m
                 if f.behaviour in ("bottom", "cliff", "ceiling"):
                     e = estimates[f.behaviour]
                     self.d_est_m = float(e.d)

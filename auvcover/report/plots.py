@@ -237,11 +237,18 @@ def plot_side_view(log: MissionLog, mesh, cfg: FigureConfig) -> Figure:
     fig = _new((9, 5))
     ax = fig.subplots()
     if mesh is not None:
-        sec = mesh.section(plane_origin=[n0, e0, 0.0], plane_normal=[-s, c, 0.0])
-        if sec is not None:
-            for i, ent in enumerate(sec.discrete):
-                along = (ent[:, 0] - n0) * c + (ent[:, 1] - e0) * s
-                ax.plot(along, ent[:, 2], "k-", lw=1.0, label="structure" if i == 0 else None)
+        import trimesh.intersections
+        from matplotlib.collections import LineCollection
+
+        # the cut's segments, not Path3D entities: they need no welded, watertight mesh (a
+        # pool's open surface of separate quads cuts into segments that chain into nothing)
+        seg = trimesh.intersections.mesh_plane(
+            mesh, plane_normal=[-s, c, 0.0], plane_origin=[n0, e0, 0.0]
+        )
+        if len(seg):
+            along = (seg[:, :, 0] - n0) * c + (seg[:, :, 1] - e0) * s
+            lines = np.stack([along, seg[:, :, 2]], axis=2)
+            ax.add_collection(LineCollection(lines, colors="k", linewidths=1.0, label="structure"))
     ep = np.asarray(log.est_pose, dtype=float)
     ax.plot(
         (ep[:, 0] - n0) * c + (ep[:, 1] - e0) * s,
@@ -262,11 +269,17 @@ def plot_side_view(log: MissionLog, mesh, cfg: FigureConfig) -> Figure:
             color=_BEHAVIOUR_COLOURS[i % len(_BEHAVIOUR_COLOURS)],
             label=f"true: {name}",
         )
-    ax.invert_yaxis()
-    ax.set_aspect("equal", adjustable="datalim")
+    # frame the track, not the whole world (a seabed slab can be far wider than the structure)
+    pad = max(5.0, 0.2 * float(np.ptp(along)))
+    ax.set_xlim(float(along.min()) - pad, float(along.max()) + pad)
+    depth_lo, depth_hi = float(tp[:, 2].min()), float(tp[:, 2].max())
+    ax.set_ylim(depth_hi + pad, depth_lo - 0.5 * pad)  # depth down
+    ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel(f"along the transect (heading {math.degrees(psi):.0f}°) [m]")
     ax.set_ylabel("depth [m]")
-    ax.legend(loc="best", fontsize=7, facecolor="0.9", markerscale=4)
+    ax.legend(
+        loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7, facecolor="0.9", markerscale=4
+    )
     ax.set_title("side view of the transect")
     return fig
 

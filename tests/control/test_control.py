@@ -286,6 +286,51 @@ def _vert(**kw):
     return VerticalFollower(VerticalConfig(offset_m=2.0, **kw), DepthConfig(), 0.0, 0.5)
 
 
+def _crest(v, depth=16.4):
+    """Climb a step's face, then lose it over its top: its cells end 0.3 m below the vehicle
+    ((d̂ − b)/a = 0.3); the bottom region still sees the level below, 3.4 m down."""
+    v.step({"cliff": Est(d=1.9, a=0.4, b=1.78), "bottom": Est(d=3.4)}, 0.0, depth, 0.1, 0.0)
+    assert v.behaviour == "cliff"
+    return v.step({"bottom": Est(d=3.4)}, 0.0, depth, 0.1, 0.1)
+
+
+def test_cliff_climbed_over_its_top_holds_depth_onto_it():
+    v = _vert(crest_timeout_s=20.0)
+    sp = _crest(v)
+    # not back down to the foot of the step: advance at the depth reached (search)
+    assert v.behaviour == "search" and sp.u == pytest.approx(0.3) and sp.w == pytest.approx(0.0)
+    assert [k for k, _ in v.events][-2:] == ["crest", "behaviour"]
+    # the bottom region mixes the level below with the top's edge (2.7 m, steep fit): followed,
+    # but the vehicle does not descend
+    sp = v.step({"bottom": Est(d=2.7, a=-0.7)}, 0.0, 16.4, 0.1, 0.2)
+    assert v.behaviour == "bottom" and sp.u > 0.0 and sp.w <= 0.0
+    # the top under the vehicle at about δv ends the crest: the bottom PI descends again
+    v.step({"bottom": Est(d=2.1)}, 0.0, 16.4, 0.1, 0.3)
+    sp = v.step({"bottom": Est(d=2.7)}, 0.0, 16.4, 0.1, 0.4)
+    assert v.behaviour == "bottom" and sp.w > 0.0
+
+
+def test_crest_times_out_and_can_be_disabled():
+    v = _vert(crest_timeout_s=2.0)
+    _crest(v)
+    t = 0.1
+    for _ in range(19):  # 2 s holding depth over nothing closer than the level below
+        t += 0.1
+        v.step({"bottom": Est(d=3.4)}, 0.0, 16.4, 0.1, t)
+        assert v.behaviour == "search"
+    sp = v.step({"bottom": Est(d=3.4)}, 0.0, 16.4, 0.1, t + 0.2)
+    assert v.behaviour == "bottom" and sp.w > 0.0  # a thin wall: down to the far level
+    v = _vert(crest_timeout_s=0.0)  # disabled: the bottom takes over at once and descends
+    sp = _crest(v)
+    assert v.behaviour == "bottom" and sp.w > 0.0
+    assert "crest" not in [k for k, _ in v.events]
+    # a wall (vertical fit) that is lost is no crest
+    v = _vert(crest_timeout_s=20.0)
+    v.step({"cliff": Est(d=1.9, a=0.0, b=1.9), "bottom": Est(d=3.4)}, 0.0, 16.4, 0.1, 0.0)
+    v.step({"bottom": Est(d=3.4)}, 0.0, 16.4, 0.1, 0.1)
+    assert v.behaviour == "bottom" and "crest" not in [k for k, _ in v.events]
+
+
 def test_vertical_bottom_cliff_signs():
     v = _vert()
     sp = v.step({"bottom": Est(d=2.5, a=0.0, t_newest=1.0)}, 0.0, 10.0, 0.1, 1.0)

@@ -143,9 +143,15 @@ def test_transect_report_has_the_side_view(repo, tmp_path, circle_mcap):
     world = load_world(m.world, m.base_dir, np.random.default_rng(0))
     fig = plot_side_view(read_log(log_path), world.mesh, FigureConfig())
     lines = fig.axes[0].get_lines()
-    structure = np.concatenate([ln.get_xdata() for ln in lines if ln.get_color() == "k"])
-    assert structure.min() == pytest.approx(-24.0, abs=0.01)
-    assert structure.max() == pytest.approx(56.0, abs=0.01)
+    (cut,) = [c for c in fig.axes[0].collections if c.get_label() == "structure"]
+    structure = np.concatenate(cut.get_segments())
+    assert structure[:, 0].min() == pytest.approx(-24.0, abs=0.01)
+    assert structure[:, 0].max() == pytest.approx(56.0, abs=0.01)
+    # the arms' front faces (north −4 m: 12 m along): the lower from the seabed (20 m) to
+    # 18 m, the upper from 12 m to its top (10 m)
+    face = structure[np.abs(structure[:, 0] - 12.0) < 1e-6, 1]
+    assert {10.0, 12.0, 18.0, 20.0} <= set(np.round(face, 6))
+    assert np.all(((face >= 10.0) & (face <= 12.0)) | ((face >= 18.0) & (face <= 20.0)))
     track = np.concatenate([ln.get_xdata() for ln in lines if ln.get_label().startswith("true")])
     assert -0.5 < track.min() and track.max() < 12.0  # 60 s: the seabed up to the lower arm
     # a coverage mission has no side view
