@@ -5,8 +5,8 @@ Run from the repository root::
     python benchmarks/acceptance_figures.py [--medes]
 
 Flies the seamount mission over seeds 0–4, the pier, the C-object transect, the shipped pool
-mission and the shared CIRS pool mesh (planned at 4 m, δh 1.5 m, with the tank set-up of
-``missions/pool.yaml``), and prints loops, true distance error RMS / max, collisions, near
+missions (horizontal and vertical) and the shared CIRS pool mesh (planned at 4 m, δh 1.5 m,
+with the tank set-up of ``missions/pool.yaml``; and the vertical transect on it), and prints loops, true distance error RMS / max, collisions, near
 misses, 90° turns, recoveries, ceiling turns, minimum clearance and real-time factor.
 ``tests/test_acceptance_run.py`` asserts the bounds on the same cases. ``--medes`` also plans
 the Medes Islands at Ω = 20 m and flies it (real coastline; about 4 minutes).
@@ -18,7 +18,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from auvcover.mission.schema import load_mission
+from auvcover.mission.schema import apply_overrides, load_mission
 from auvcover.planning import PlanParams
 from auvcover.planning.export import plan_file
 from auvcover.recording import Recorder
@@ -46,7 +46,7 @@ def main() -> None:
         seamount = load_mission(REPO / "missions" / "seamount.yaml")
         for seed in range(5):
             show(f"seamount seed {seed}", run(seamount, Recorder(tmp / "s.mcap"), seed=seed))
-        for name in ("pier", "c_object", "pool"):
+        for name in ("pier", "c_object", "pool", "pool_vertical"):
             show(
                 name,
                 run(load_mission(REPO / "missions" / f"{name}.yaml"), Recorder(tmp / "m.mcap")),
@@ -56,6 +56,10 @@ def main() -> None:
             return
         cirs = cirs_tank_mission(CIRS, tmp, REPO / "missions" / "pool.yaml")
         show("CIRS pool", run(cirs, Recorder(tmp / "cirs.mcap")))
+        vertical, _ = apply_overrides(
+            load_mission(REPO / "missions" / "pool_vertical.yaml"), [f"world.source={CIRS}"]
+        )
+        show("CIRS pool vertical", run(vertical, Recorder(tmp / "cirs_v.mcap")))
         if "--medes" in sys.argv:
             # real coastline, not an acceptance case of the issue (about 4 min here)
             medes = plan_file(str(MEDES), PlanParams(offset_m=20.0), tmp / "medes.yaml")

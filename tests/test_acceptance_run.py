@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from auvcover.mission.schema import load_mission
+from auvcover.mission.schema import apply_overrides, load_mission
 from auvcover.planning import PlanParams
 from auvcover.planning.export import plan_file
 from auvcover.recording import Recorder, read_log
@@ -148,6 +148,50 @@ def _check_pool_two_laps(m, path):
     dist = np.linalg.norm(where[:, None, :] - corners[None], axis=2)
     assert np.bincount(dist.argmin(axis=1), minlength=4).tolist() == [2, 2, 2, 2]
     assert dist.min(axis=1).max() < 1.2, dist.min(axis=1)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_pool_vertical_along_the_v_bottom(repo, tmp_path, seed):
+    """Paper §7.3 (Fig. 22), on missions/pool_vertical.yaml as shipped: δv = 2 m along the
+    pool's V bottom, down the south ramp, over the 5 m flat, up the north ramp."""
+    _check_pool_vertical(load_mission(repo / "missions" / "pool_vertical.yaml"), tmp_path, seed)
+
+
+def test_cirs_pool_vertical_along_the_v_bottom(cirs_tank_obj, repo, tmp_path):
+    """The same transect on the shared CIRS mesh (its ramps are rounded at both ends)."""
+    m = load_mission(repo / "missions" / "pool_vertical.yaml")
+    m, _ = apply_overrides(m, [f"world.source={cirs_tank_obj}"])
+    _check_pool_vertical(m, tmp_path, 0)
+
+
+def _check_pool_vertical(m, tmp_path, seed):
+    res = run(m, Recorder(tmp_path / "pv.mcap"), seed=seed)
+    assert res.completed_loops == 1 and not res.aborted, res
+    assert res.collisions == 0 and res.near_misses == 0, res
+    assert res.max_true_error_m <= 1.0 and res.rms_true_error_m < 0.5, res  # the pool bound
+    log = read_log(tmp_path / "pv.mcap")
+    follow = log.state == "follow"
+    seq = [
+        b
+        for i, b in enumerate(log.behaviour[follow])
+        if i == 0 or b != log.behaviour[follow][i - 1]
+    ]
+    # the bottom down the south ramp and over the flat, the north ramp ahead as a cliff; the
+    # sonar also sees the opposite ramp from the start (the paper's confusion): seed 2 takes it
+    # for a cliff for a few seconds at the foot of the south ramp
+    seq = [b for b in seq if b != "search"]
+    assert seq[0] == "bottom" and len(seq) <= 8, seq
+    cliff = log.true_pose[follow & (log.behaviour == "cliff")]
+    assert np.count_nonzero(cliff[:, 0] > 1.9) > 0.5 * len(cliff), cliff[:, 0]
+    p = log.true_pose[follow]
+    flat = np.abs(p[:, 0]) < 1.0  # over the 5 m flat (|north| < 1.9 m): δv above it
+    assert abs(np.median(p[flat, 2]) - 3.0) < 0.15 and np.all(np.abs(p[flat, 2] - 3.0) < 0.6)
+    # d̂ is the distance along the region's normal axis (METHOD.md §3.2): along z on the
+    # 45° ramps, so the true (nearest) distance there is about δv / √2
+    ramp = np.abs(p[:, 0]) > 2.5
+    td = log.true_distance_m[follow][ramp]
+    assert 1.2 < np.median(td) < 1.7, np.median(td)
+    assert p[:, 0].max() >= 3.5 - 0.1  # the transect ends 7 m along, over the north ramp
 
 
 def test_medes_islands_flown_end_to_end(medes_asc, tmp_path):
