@@ -104,7 +104,7 @@ def test_c_object_bottom_cliff_ceiling(repo, tmp_path, seed):
     assert not np.isfinite(log.offset_m[log.behaviour == "turn180"]).any()
     # the lower arm's top edge is crested without dithering between bottom and cliff: the
     # ceiling comes within three bottom → cliff hand-overs (was up to 18 on seeds 2 and 4)
-    assert seq.index("ceiling") <= 6 and res.sim_time_s < 230.0, (seq, res.sim_time_s)
+    assert seq.index("ceiling") <= 6 and res.sim_time_s < 225.0, (seq, res.sim_time_s)
     assert res.near_misses <= 3 and res.min_clearance_m > 0.4, res
 
 

@@ -109,7 +109,12 @@ class VerticalConfig:
     )
     crest_timeout_s: float = field(
         20.0,
-        doc="after a cliff is climbed over its top (its last cells lay wholly below the vehicle), a bottom farther than δv + handover_m (the level left behind) is no candidate for this long, or until a bottom within it engages: the vehicle holds its depth and advances onto the top instead of sinking back to the foot of the cliff; 0 disables",
+        doc="after a cliff is climbed over its top (its last cells lay wholly below the vehicle), only profiles closer than δv + handover_m are candidates and the bottom behaviour does not descend, for this long or until the bottom region reads a surface within mux_hysteresis_m below the cliff's top: the vehicle holds its depth and advances onto the top instead of sinking back to the level left behind, which the bottom region still sees; 0 disables",
+        ge=0.0,
+    )
+    crest_min_rise_m: float = field(
+        0.3,
+        doc="a cliff counts as climbed over (crest_timeout_s) only after the vehicle has risen this much while following it: a cliff engaged on far or mixed cells (the opposite ramp of a pool) and lost at once is no step",
         ge=0.0,
     )
     lip_backoff_mps: float = field(

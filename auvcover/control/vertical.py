@@ -219,9 +219,15 @@ class VerticalFollower:
         self.lip_depth: float | None = None
         self.lip_rising = False
         #: the followed cliff's cells lay wholly below the vehicle (its top is below)
-        self._cliff_below = False
-        #: time the vehicle climbed over a cliff's top (see ``crest_timeout_s``), or None
+        #: depth [m] of the upper end of the followed cliff's cells when below the vehicle
+        #: (its top), else NaN
+        self._cliff_top = math.nan
+        #: time the vehicle climbed over a cliff's top (see ``crest_timeout_s``), or None,
+        #: and that top's depth [m]
         self._crest_since: float | None = None
+        self._crest_top = math.nan
+        #: depth [m] at which the cliff behaviour last engaged
+        self._cliff_from = math.nan
 
     @property
     def heading_ref(self) -> float:
@@ -292,8 +298,15 @@ class VerticalFollower:
             return Setpoint(-self.cfg.lip_backoff_mps, 0.0, -self.cfg.advance_speed_mps, r, "lip")
         if self.lip_depth is not None:
             # the ceiling region sees the lip just left from outside: no candidate until the
-            # vehicle follows the top of the object
-            estimates = {n: e for n, e in estimates.items() if n != "ceiling"}
+            # vehicle follows the top of the object. That top lies above the ceiling's depth;
+            # a bottom at or below it is the lower end of the face above the lip, reaching
+            # into the front of the bottom region
+            lip = self.lip_depth
+            estimates = {
+                n: e
+                for n, e in estimates.items()
+                if n != "ceiling" and not (n == "bottom" and depth_m + float(e.d) >= lip)
+            }
         ahead_m = self.offset_m + self.cfg.handover_m
         if self._crest_since is not None and t - self._crest_since > self.cfg.crest_timeout_s:
             self._crest_since = None
@@ -302,18 +315,24 @@ class VerticalFollower:
             self._crest_since is None
             and self.active == "cliff"
             and chosen in ("bottom", "search")
-            and self._cliff_below
+            and self._cliff_top > depth_m
+            and self._cliff_from - depth_m >= self.cfg.crest_min_rise_m
             and self.cfg.crest_timeout_s > 0.0
         ):
-            # the cliff ended below the vehicle: it has climbed over the top
-            self._crest_since = t
-            self.events.append(("crest", {"depth_m": round(depth_m, 3)}))
+            # the cliff climbed ended below the vehicle: it has climbed over the top
+            self._crest_since, self._crest_top = t, self._cliff_top
+            self.events.append(
+                ("crest", {"depth_m": round(depth_m, 3), "top_m": round(self._cliff_top, 3)})
+            )
             chosen = self._select(estimates, ahead_m)
         if chosen == "ceiling" or (
             chosen == "bottom"
-            and float(estimates["bottom"].d) <= self.offset_m + self.cfg.mux_hysteresis_m
+            and depth_m + float(estimates["bottom"].d)
+            <= self._crest_top + self.cfg.mux_hysteresis_m
         ):
-            self._crest_since = None  # on the top (or under a ceiling): the crest is over
+            # under a ceiling, or the bottom region reads the top (not the level below mixed
+            # with the top's edge): the crest is over
+            self._crest_since = None
         if (chosen == "ceiling") != self.flipped:
             self.flipped = chosen == "ceiling"
             followed = t - self._ceiling_since >= self.cfg.lip_min_follow_s
@@ -344,6 +363,8 @@ class VerticalFollower:
             self.z_pi.reset()
             self.depth_hold.reset()
             self._search_depth = depth_m if chosen == "search" else None
+            if chosen == "cliff":
+                self._cliff_from = depth_m
         self.behaviour = chosen
         r = heading_rate(self.heading_ref, psi, self._heading_kp, self._turn_rate)
         v_adv = self.cfg.advance_speed_mps
@@ -380,7 +401,8 @@ class VerticalFollower:
                 w = min(w, 0.0)  # over a crest the far part of the region is the level below
             return Setpoint(adv, 0.0, w, r, "bottom")
         if chosen == "cliff":
-            self._cliff_below = _span_end_z(est) > 0.0  # its top is below
+            z_top = _span_end_z(est)
+            self._cliff_top = depth_m + z_top if z_top > 0.0 else math.nan  # its top is below
             u = self.x_pi.update(err, dt)
             if steep:
                 # the fit mixes the face with the step's top and d̂ reads long: climb, back

@@ -254,11 +254,14 @@ def test_ceiling_lip_rise_then_cliff_then_top():
     # below the ceiling's depth: rise backing away; neither ceiling, bottom nor cliff engage
     assert v.behaviour == "lip" and sp.w == pytest.approx(-0.3) and sp.u == pytest.approx(-0.15)
     depth = 11.4  # risen more than 0.5 m above the ceiling: the face above the lip is followed
-    sp = fly({"ceiling": Est(d=1.0), "cliff": Est(d=2.0), "bottom": Est(d=4.0)}, 1)
+    # (the lower end of the face reaches into the front of the bottom region, at the ceiling's
+    # depth, 11.4 + 0.7 m: no bottom, the top lies above it)
+    sp = fly({"ceiling": Est(d=1.0), "cliff": Est(d=2.0), "bottom": Est(d=0.7)}, 1)
     assert v.behaviour == "cliff" and not v.lip_rising and sp.w < 0 and not v.flipped
     # the ceiling region (the lip's underside from outside) is ignored until on the top
     fly({"ceiling": Est(d=1.0), "cliff": Est(d=2.0)}, 5)
     assert v.behaviour == "cliff" and not v.flipped
+    assert v.lip_depth == pytest.approx(12.0)
     depth = 8.0
     fly({"bottom": Est(d=2.0)}, 2)
     assert v.behaviour == "bottom" and v.lip_depth is None
@@ -286,10 +289,13 @@ def _vert(**kw):
     return VerticalFollower(VerticalConfig(offset_m=2.0, **kw), DepthConfig(), 0.0, 0.5)
 
 
-def _crest(v, depth=16.4):
-    """Climb a step's face, then lose it over its top: its cells end 0.3 m below the vehicle
-    ((d̂ − b)/a = 0.3); the bottom region still sees the level below, 3.4 m down."""
-    v.step({"cliff": Est(d=1.9, a=0.4, b=1.78), "bottom": Est(d=3.4)}, 0.0, depth, 0.1, 0.0)
+def _crest(v, depth=16.4, rise=0.6):
+    """Climb a step's face by ``rise``, then lose it over its top: its cells end 1.2 m below
+    the vehicle ((d̂ − b)/a = 1.2: the top at 17.6 m); the bottom region still sees the level
+    below, 3.4 m down."""
+    cliff = Est(d=1.9, a=0.4, b=1.42)
+    v.step({"cliff": cliff, "bottom": Est(d=3.4)}, 0.0, depth + rise, 0.1, 0.0)
+    v.step({"cliff": cliff, "bottom": Est(d=3.4)}, 0.0, depth, 0.1, 0.05)
     assert v.behaviour == "cliff"
     return v.step({"bottom": Est(d=3.4)}, 0.0, depth, 0.1, 0.1)
 
@@ -301,11 +307,14 @@ def test_cliff_climbed_over_its_top_holds_depth_onto_it():
     assert v.behaviour == "search" and sp.u == pytest.approx(0.3) and sp.w == pytest.approx(0.0)
     assert [k for k, _ in v.events][-2:] == ["crest", "behaviour"]
     # the bottom region mixes the level below with the top's edge (2.7 m, steep fit): followed,
-    # but the vehicle does not descend
-    sp = v.step({"bottom": Est(d=2.7, a=-0.7)}, 0.0, 16.4, 0.1, 0.2)
-    assert v.behaviour == "bottom" and sp.u > 0.0 and sp.w <= 0.0
-    # the top under the vehicle at about δv ends the crest: the bottom PI descends again
-    v.step({"bottom": Est(d=2.1)}, 0.0, 16.4, 0.1, 0.3)
+    # but the vehicle does not descend, even when that mix reads about δv
+    for t, d, a in ((0.2, 2.7, -0.7), (0.3, 2.1, 0.0)):
+        sp = v.step({"bottom": Est(d=d, a=a)}, 0.0, 16.4, 0.1, t)
+        assert v.behaviour == "bottom" and sp.u > 0.0 and sp.w <= 0.0
+    # the bottom region reads the top (17.8 m, within mux_hysteresis_m of 17.6 m): the crest
+    # is over, the bottom PI descends again
+    v.step({"bottom": Est(d=1.4)}, 0.0, 16.4, 0.1, 0.35)
+    assert v.behaviour == "bottom"
     sp = v.step({"bottom": Est(d=2.7)}, 0.0, 16.4, 0.1, 0.4)
     assert v.behaviour == "bottom" and sp.w > 0.0
 
@@ -326,9 +335,14 @@ def test_crest_times_out_and_can_be_disabled():
     assert "crest" not in [k for k, _ in v.events]
     # a wall (vertical fit) that is lost is no crest
     v = _vert(crest_timeout_s=20.0)
-    v.step({"cliff": Est(d=1.9, a=0.0, b=1.9), "bottom": Est(d=3.4)}, 0.0, 16.4, 0.1, 0.0)
+    v.step({"cliff": Est(d=1.9, a=0.0, b=1.9), "bottom": Est(d=3.4)}, 0.0, 17.0, 0.1, 0.0)
     v.step({"bottom": Est(d=3.4)}, 0.0, 16.4, 0.1, 0.1)
     assert v.behaviour == "bottom" and "crest" not in [k for k, _ in v.events]
+    # nor is a cliff lost before the vehicle has risen crest_min_rise_m on it (far or mixed
+    # cells, a pool's opposite ramp)
+    v = _vert(crest_timeout_s=20.0, crest_min_rise_m=0.3)
+    sp = _crest(v, rise=0.1)
+    assert v.behaviour == "bottom" and sp.w > 0.0 and "crest" not in [k for k, _ in v.events]
 
 
 def test_vertical_bottom_cliff_signs():
