@@ -287,7 +287,18 @@ def camera_coverage(
         tree = cKDTree(centroid)
         half = 0.5 * camera.aperture_rad
         cos_half = np.cos(half)
-        cos_inc = np.cos(camera.max_incidence_rad)
+        scene = _Views(
+            mesh,
+            faces,
+            centroid,
+            normal,
+            positions,
+            axes,
+            float(cos_half),
+            float(np.cos(camera.max_incidence_rad)),
+            camera.range_m,
+            cfg.visibility_tolerance_m,
+        )
         # the smallest sphere holding the view cone (apex, axis, length = range): culls
         # ~5× more faces than a sphere of radius range about the camera at α = 60°
         if half < 0.25 * np.pi:
@@ -309,22 +320,7 @@ def camera_coverage(
             if acc:
                 fi = np.concatenate([np.asarray(lst, dtype=np.int64) for lst in lists])
                 pi = np.repeat(np.arange(start, stop), counts[start:stop])
-                _score_pairs(
-                    mesh,
-                    faces,
-                    centroid,
-                    normal,
-                    positions,
-                    axes,
-                    pi,
-                    fi,
-                    cos_half,
-                    cos_inc,
-                    camera.range_m,
-                    cfg,
-                    best,
-                    views,
-                )
+                _score_pairs(scene, pi, fi, best, views)
             start = stop
     best[~np.isfinite(best)] = np.nan
     res = CoverageResult(
@@ -340,36 +336,43 @@ def camera_coverage(
     return res
 
 
+@dataclass(frozen=True, eq=False)
+class _Views:
+    """What scoring camera–face pairs needs: the world, the target faces and the cameras."""
+
+    mesh: trimesh.Trimesh
+    faces: np.ndarray  # (k,) target face indices
+    centroid: np.ndarray  # (k, 3) their centroids
+    normal: np.ndarray  # (k, 3) their normals
+    positions: np.ndarray  # (p, 3) camera positions
+    axes: np.ndarray  # (p, 3) camera axes
+    cos_half: float  # cos(aperture / 2)
+    cos_inc: float  # cos(max incidence)
+    range_m: float
+    tolerance_m: float  # visibility tolerance along the ray
+
+
 def _score_pairs(
-    mesh,
-    faces,
-    centroid,
-    normal,
-    positions,
-    axes,
-    pi,
-    fi,
-    cos_half,
-    cos_inc,
-    camera_range,
-    cfg,
-    best,
-    views,
-):
+    sc: _Views, pi: np.ndarray, fi: np.ndarray, best: np.ndarray, views: np.ndarray
+) -> None:
+    """Score the (camera ``pi``, target face ``fi``) pairs: lower ``best`` (k,) incidence
+    [rad] and count ``views`` (k,) where the face is in range, in the cone, seen at no more
+    than the maximum incidence and not hidden (one Embree ray per pair)."""
+    mesh, positions, centroid, normal = sc.mesh, sc.positions, sc.centroid, sc.normal
     v = centroid[fi] - positions[pi]
     dist = np.linalg.norm(v, axis=1)
-    ok = (dist > 1e-9) & (dist <= camera_range)
+    ok = (dist > 1e-9) & (dist <= sc.range_m)
     u = np.zeros_like(v)
     u[ok] = v[ok] / dist[ok, None]
-    ok &= np.einsum("ij,ij->i", u, axes[pi]) >= cos_half
+    ok &= np.einsum("ij,ij->i", u, sc.axes[pi]) >= sc.cos_half
     cinc = np.abs(np.einsum("ij,ij->i", u, normal[fi]))
-    ok &= cinc >= cos_inc
+    ok &= cinc >= sc.cos_inc
     if not ok.any():
         return
     pi, fi, u, dist, cinc = pi[ok], fi[ok], u[ok], dist[ok], cinc[ok]
     origin = positions[pi]
     hit = np.asarray(mesh.ray.intersects_first(origin, u), dtype=np.int64)
-    target = faces[fi]
+    target = sc.faces[fi]
     visible = (hit == target) | (hit < 0)
     other = ~visible
     if other.any():
@@ -381,7 +384,7 @@ def _score_pairs(
         num = np.einsum("ij,ij->i", p0 - origin[other], n_h)
         with np.errstate(divide="ignore", invalid="ignore"):
             t_hit = np.where(np.abs(den) > 1e-12, num / den, np.inf)
-        visible[other] = t_hit >= dist[other] - cfg.visibility_tolerance_m
+        visible[other] = t_hit >= dist[other] - sc.tolerance_m
     if not visible.any():
         return
     fv = fi[visible]
