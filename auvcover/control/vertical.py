@@ -42,6 +42,16 @@ Ceiling turn: when ``ceiling`` becomes the selected behaviour the vehicle stops 
 it turns back (``turn180`` again) to the transect heading. During a turn the multiplexer is
 frozen.
 
+Crest **(choice)**: when the cliff behaviour loses its profile after climbing at least
+``crest_min_rise_m`` and its last cells lay wholly below the vehicle, the vehicle has climbed
+over the step's top; the bottom region, though, still sees the level left behind (the top
+starts ahead of it), and bottom following would sink back to it, meet the face and climb again
+(a limit cycle at a convex edge, made worse by the pencil beam's cone putting cells in open
+water in front of the edge). For ``crest_timeout_s``, or until the bottom region reads a
+surface within ``mux_hysteresis_m`` of that top, only profiles closer than δv + ``handover_m``
+are candidates and the bottom behaviour does not descend; with no candidate the vehicle holds
+its depth and advances (``search``) onto the top.
+
 Ceiling lip (paper §7.1, Fig. 19/20: the C object is followed round its upper arm and over
 its top): when the ceiling is left for anything but a cliff ahead, it ended at a lip. After
 reverting the turn the vehicle faces the lip's front face, which lies above it, between the
@@ -50,7 +60,9 @@ that face with the ceiling's underside (its d̂ reads long and would advance the
 the lip), so the follower first rises (``lip``: w = −V, backing away at
 ``lip_backoff_mps``, no behaviour selected) until ``lip_clear_m`` above the ceiling's depth
 (its last d̂ while followed); then the multiplexer runs without the ceiling region (it still
-sees the lip's underside from outside) until the bottom behaviour engages on the top.
+sees the lip's underside from outside), and without a bottom at or below the ceiling's depth
+(the lower end of the face above the lip, reaching into the front of the bottom region: the
+top lies above the ceiling), until the bottom behaviour engages on the top.
 """
 
 from __future__ import annotations
@@ -218,7 +230,6 @@ class VerticalFollower:
         self._ceiling_since = math.inf
         self.lip_depth: float | None = None
         self.lip_rising = False
-        #: the followed cliff's cells lay wholly below the vehicle (its top is below)
         #: depth [m] of the upper end of the followed cliff's cells when below the vehicle
         #: (its top), else NaN
         self._cliff_top = math.nan
@@ -243,6 +254,7 @@ class VerticalFollower:
                 self._onset.pop(name, None)
 
     def _select(self, estimates: Mapping[str, EstimateLike], ahead_m: float) -> str:
+        """The multiplexer with this follower's state (:func:`select_behaviour`)."""
         if self._crest_since is not None:
             # over a cliff's top: the bottom region still sees the level left behind; only a
             # profile within hand-over distance is a candidate, holding depth (search)
