@@ -127,6 +127,8 @@ control:
     edge_on_level_m: 0.7
     lip_clear_m: 0.5
     lip_min_follow_s: 5.0
+    crest_timeout_s: 20.0
+    crest_min_rise_m: 0.3
     lip_backoff_mps: 0.15
   depth:
     kp: 0.5

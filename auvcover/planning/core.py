@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import functools
 import logging
+import math
 
 import numpy as np
 import shapely
@@ -28,7 +29,7 @@ from .slicing import make_slicer
 from .transits import make_clearance, plan_transit, seabed_fraction
 from .types import CoveragePlan, Loop, PlanParams, Transit
 
-__all__ = ["plan", "default_launch", "start_heading"]
+__all__ = ["plan", "default_launch", "start_heading", "cone_bias", "cone_bias_warnings"]
 
 log = logging.getLogger(__name__)
 
@@ -213,3 +214,73 @@ def plan(bathy: Bathymetry, params: PlanParams) -> CoveragePlan:
         warnings=tuple(warnings),
         edge_counts=tuple(c for *_, c in per_level),
     )
+
+
+def cone_bias(
+    bathy: Bathymetry, loop: Loop, omega_m: float, beam_width_rad: float, step_m: float = 2.0
+) -> np.ndarray:
+    """How much shorter than the structure's contour the sonar's first return will be [m],
+    at points every ``step_m`` along ``loop``'s path: the beam's cone hits the flank below
+    the level before its axis reaches the contour.
+
+    From each path point (``omega_m`` [m] from the contour) the beam is cast towards the
+    nearest contour point; its lower edge
+    ray, ``beam_width_rad``/2 below horizontal, returns first where the prior's depth rises
+    above it. A horizontal scan puts that return on the axis, so d̂ reads short by (distance
+    to the contour − distance to that hit); on a straight flank of slope s at distance Ω that
+    is Ω·tan(β/2)/(tan s + tan(β/2)). 0 where the contour is hit first (a wall).
+    """
+    from ..bathymetry.query import depth_at
+    from .transits import sample_polyline3d
+
+    path = np.asarray(loop.path, dtype=float)
+    wp = np.column_stack([path, np.zeros(len(path))])
+    pts = sample_polyline3d(wp, step_m)[:, :2] if len(path) > 1 else path
+    if len(pts) == 0:
+        return np.zeros(0)
+    line = shapely.LineString(np.asarray(loop.contour, dtype=float))
+    geo = shapely.points(pts)
+    near = shapely.get_coordinates(
+        shapely.line_interpolate_point(line, shapely.line_locate_point(line, geo))
+    )
+    v = near - pts
+    dist = np.linalg.norm(v, axis=1)
+    # where offsets merged or the contour is an open edge, the nearest contour point of this
+    # loop's own edge can be far (or the path lies on it, at a grid border): the follower
+    # keeps Ω from whatever is nearer, so those points say nothing here
+    omega = float(omega_m)
+    ok = (dist >= 0.5 * omega) & (dist <= 1.5 * omega)
+    pts, v, dist = pts[ok], v[ok], dist[ok]
+    if len(pts) == 0:
+        return np.zeros(0)
+    u = v / np.maximum(dist, 1e-9)[:, None]
+    res = bathy.cell_size_m or 0.5
+    ds = min(max(0.25, 0.5 * res), 0.05 * omega)
+    xs = np.arange(0.0, float(dist.max()) + ds, ds)
+    qn = pts[:, 0, None] + xs[None, :] * u[:, 0, None]
+    qe = pts[:, 1, None] + xs[None, :] * u[:, 1, None]
+    depth = depth_at(bathy, qn, qe)
+    lower = loop.depth_m + xs[None, :] * math.tan(0.5 * beam_width_rad)
+    above = (depth <= lower) & (xs[None, :] < dist[:, None])
+    first = np.where(above.any(axis=1), xs[np.argmax(above, axis=1)], dist)
+    return np.maximum(dist - first, 0.0)
+
+
+def cone_bias_warnings(
+    bathy: Bathymetry, cplan: CoveragePlan, beam_width_deg: float, tolerance_m: float
+) -> list[str]:
+    """One warning per loop whose median :func:`cone_bias` exceeds ``tolerance_m``: the
+    vehicle would follow that much farther out than Ω (gentle flanks below the level)."""
+    out = []
+    for loop in cplan.loops:
+        bias = cone_bias(bathy, loop, cplan.params.offset_m, math.radians(beam_width_deg))
+        if len(bias) and float(np.median(bias)) > tolerance_m:
+            out.append(
+                f"level {loop.depth_m:g} m: path near {_where(loop.path[0])} "
+                f"({loop.length_m:.0f} m): the {beam_width_deg:g}° sonar beam returns first "
+                f"from the flank below the level: d̂ will read about {np.median(bias):.1f} m "
+                f"short (median; {np.percentile(bias, 90):.1f} m at p90), and the vehicle will "
+                f"follow that much farther out than Ω = {cplan.params.offset_m:g} m; lower Ω or "
+                "use a narrower beam (sonar.beam_width_deg)"
+            )
+    return out

@@ -27,7 +27,7 @@ from ..mission.schema import (
     sonar_range_needed,
 )
 from ..sim.config import SonarConfig, VehicleConfig, WorldConfig
-from .core import plan
+from .core import cone_bias_warnings, plan
 from .geojson import plan_to_geojson
 from .io import plan_yaml_text
 from .types import CoveragePlan, PlanParams
@@ -193,6 +193,16 @@ def plan_file(
     )
     check_sonar_range(mission, "--sonar-max-range-m")
     mission, comments = apply_overrides(mission, overrides)
+    # the sonar's cone on gentle flanks: known only with the mission's sonar (after --set)
+    extra = cone_bias_warnings(
+        bathy,
+        cplan,
+        mission.sonar.beam_width_deg,
+        mission.control.horizontal.distance_tolerance_m,
+    )
+    if extra:
+        cplan = replace(cplan, warnings=(*cplan.warnings, *extra))
+        mission = replace(mission, plan=cplan)
     text = mission_text(mission, comments)
     if geojson_path is not None:
         doc = plan_to_geojson(cplan, bathy.origin, bathy.crs)

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
 from auvcover.errors import PlanningError
 from auvcover.planning import PlanParams, plan
+from auvcover.planning.core import cone_bias, cone_bias_warnings
 from auvcover.planning.slicing import GridSlicer
 
 from .helpers import cone, grid, signed_area_ne
@@ -146,3 +149,40 @@ def test_path_on_a_gentle_slope_too_close_to_the_seabed_is_dropped(slope, levels
     assert len(p.loops) == 2  # reported instead when the fraction allowed is 100 %
     assert len(p.warnings) == 2
     assert all("within 1 m of the seabed over 100% of its length" in w for w in p.warnings)
+
+
+def _flank(slope_deg: float, cell_m: float = 0.25):
+    """A cone of constant ``slope_deg`` from a 10 m summit to a 60 m base, and the level of
+    its 15 m-radius contour."""
+    s = math.tan(math.radians(slope_deg))
+    b = grid(lambda N, E: np.minimum(10.0 + s * np.hypot(N, E), 60.0), half_m=80.0, cell_m=cell_m)
+    return b, 10.0 + s * 15.0
+
+
+@pytest.mark.parametrize("slope_deg", [10.0, 20.0, 45.0])
+def test_cone_bias_on_a_straight_flank(slope_deg):
+    """The beam's lower edge (β/2 below horizontal) meets a flank of slope s, at Ω from the
+    contour, Ω·tan(β/2)/(tan s + tan(β/2)) short of it."""
+    b, level = _flank(slope_deg)
+    omega, beta = 20.0, math.radians(3.0)
+    cp = plan(b, PlanParams(offset_m=omega, levels_m=(level,), seabed_clearance_m=0.0))
+    bias = cone_bias(b, cp.loops[0], omega, beta)
+    s, t = math.tan(math.radians(slope_deg)), math.tan(0.5 * beta)
+    assert len(bias) > 20
+    assert np.median(bias) == pytest.approx(omega * t / (s + t), abs=0.3)
+
+
+@pytest.mark.parametrize(
+    ("slope_deg", "beam_deg", "warned"), [(10.0, 3.0, True), (70.0, 3.0, False), (10.0, 0.5, False)]
+)
+def test_cone_bias_warning_on_gentle_flanks_only(slope_deg, beam_deg, warned):
+    """A loop is warned about when the beam meets its flank more than the distance tolerance
+    (0.5 m) before the contour: a 10° flank at Ω = 20 m with a 3° beam (2.6 m), not a 70°
+    flank (0.2 m) nor a 0.5° beam (0.4 m)."""
+    b, level = _flank(slope_deg, cell_m=0.5)
+    cp = plan(b, PlanParams(offset_m=20.0, levels_m=(level,), seabed_clearance_m=0.0))
+    msgs = cone_bias_warnings(b, cp, beam_deg, 0.5)
+    assert len(msgs) == int(warned), msgs
+    if warned:
+        # 2.59 m analytic; the march along the beam in 0.25 m steps finds the hit up to a step late
+        assert f"the {beam_deg:g}° sonar beam" in msgs[0] and "about 2.5 m short" in msgs[0]
