@@ -93,7 +93,8 @@ def test_c_object_bottom_cliff_ceiling(repo, tmp_path, seed):
     assert lip[:, 0].max() < -4.0 and lip[:, 2].min() < 12.0, lip[[0, -1]]
     # the face is climbed south of the lip and the top (10 m, north −4…4 m) followed above it
     up = log.true_pose[(log.behaviour == "cliff") & follow & (log.true_pose[:, 2] < 12.0)]
-    assert up[:, 0].max() < -4.0 and up[:, 2].min() < 10.0
+    beside = up[up[:, 2] > 10.0]  # level with the face (10-12 m), not over its top edge
+    assert beside[:, 0].max() < -4.0 and up[:, 2].min() < 10.0
     # the transect ends 19 m along the heading from its start, at north 3 m, on the top
     top = log.true_pose[(log.behaviour == "bottom") & follow & (log.true_pose[:, 2] < 10.0)]
     assert top[:, 0].min() < -3.0 and top[:, 0].max() > 2.0, top[[0, -1]]
@@ -167,8 +168,10 @@ def test_cirs_pool_vertical_along_the_v_bottom(cirs_tank_obj, repo, tmp_path):
 def _check_pool_vertical(m, tmp_path, seed):
     res = run(m, Recorder(tmp_path / "pv.mcap"), seed=seed)
     assert res.completed_loops == 1 and not res.aborted, res
-    assert res.collisions == 0 and res.near_misses == 0, res
-    assert res.max_true_error_m <= 1.0 and res.rms_true_error_m < 0.5, res  # the pool bound
+    assert res.collisions == 0 and res.near_misses == 0 and res.min_clearance_m > 0.7, res
+    # the pool bound is 1 m; keeping the perpendicular distance (the vehicle cannot pitch to
+    # the 45° ramps) gives RMS 0.09-0.16 m, max 0.17-0.37 m on seeds 0-4 (was 0.36 / 0.67 m)
+    assert res.max_true_error_m <= 0.5 and res.rms_true_error_m < 0.2, res
     log = read_log(tmp_path / "pv.mcap")
     follow = log.state == "follow"
     seq = [
@@ -176,21 +179,21 @@ def _check_pool_vertical(m, tmp_path, seed):
         for i, b in enumerate(log.behaviour[follow])
         if i == 0 or b != log.behaviour[follow][i - 1]
     ]
-    # the bottom down the south ramp and over the flat, the north ramp ahead as a cliff; the
-    # sonar also sees the opposite ramp from the start (the paper's confusion): seed 2 takes it
-    # for a cliff for a few seconds at the foot of the south ramp
+    # the bottom down the south ramp and over the flat, the north ramp ahead as a cliff
     seq = [b for b in seq if b != "search"]
-    assert seq[0] == "bottom" and len(seq) <= 8, seq
+    assert seq[0] == "bottom" and len(seq) <= 6, seq
     cliff = log.true_pose[follow & (log.behaviour == "cliff")]
-    assert np.count_nonzero(cliff[:, 0] > 1.9) > 0.5 * len(cliff), cliff[:, 0]
+    # from 1.4 m short of the north ramp, and up it; the sonar also sees that ramp from the
+    # start (the paper's confusion): on seed 2 the cliff region takes it for a cliff for 0.6 s
+    # at the foot of the south ramp
+    assert np.mean(cliff[:, 0] > 0.5) > 0.9, cliff[:, 0]
     p = log.true_pose[follow]
     flat = np.abs(p[:, 0]) < 1.0  # over the 5 m flat (|north| < 1.9 m): δv above it
-    assert abs(np.median(p[flat, 2]) - 3.0) < 0.15 and np.all(np.abs(p[flat, 2] - 3.0) < 0.6)
-    # d̂ is the distance along the region's normal axis (METHOD.md §3.2): along z on the
-    # 45° ramps, so the true (nearest) distance there is about δv / √2
+    assert abs(np.median(p[flat, 2]) - 3.0) < 0.1 and np.all(np.abs(p[flat, 2] - 3.0) < 0.4)
+    # on the ramps too the nearest distance is δv
     ramp = np.abs(p[:, 0]) > 2.5
     td = log.true_distance_m[follow][ramp]
-    assert 1.2 < np.median(td) < 1.7, np.median(td)
+    assert abs(np.median(td) - 2.0) < 0.15, np.median(td)
     assert p[:, 0].max() >= 3.5 - 0.1  # the transect ends 7 m along, over the north ramp
 
 

@@ -5,15 +5,21 @@ transect heading + 180° while the ceiling behaviour is engaged.
 Behaviours (body frame, x forward, z down; d̂ and the fit ``a`` come from the region):
 
 ``bottom`` (fit z = a·x + b, d̂ = mean z)
-    advance along the fitted tangent ``(1, a)/√(1+a²)`` at ``V``; heave PI on d̂ − δv.
+    advance along the fitted tangent ``(1, a)/√(1+a²)`` at ``V``; heave PI on d − δv.
 ``cliff`` (fit x = a·z + b, d̂ = mean x)
-    climb along the fitted tangent ``(−a, −1)/√(1+a²)`` at ``V``; surge PI on d̂ − δv.
+    climb along the fitted tangent ``(−a, −1)/√(1+a²)`` at ``V``; surge PI on d − δv.
 ``ceiling`` (fit z = a·x + b, d̂ = mean −z)
-    advance along ``(1, a)/√(1+a²)`` at ``V``; heave PI on δv − d̂ (too far → rise).
+    advance along ``(1, a)/√(1+a²)`` at ``V``; heave PI on δv − d (too far → rise).
 ``search`` (nothing detected)
     advance at ``V`` holding the depth at which the search began.
 
-The advance speed is scaled by ``max(0, 1 − |d̂ − δv|/δv)`` so that a behaviour first
+**(choice)** The distance kept is the perpendicular one to the fitted line,
+d = d̂/√(1+a²), not d̂ along the region's axis (METHOD.md §3.2). In horizontal mode the yaw
+PI squares the vehicle up to the profile (a → 0) and the two agree; in vertical mode the
+vehicle cannot pitch (roll and pitch are passive), so on a sloping profile d̂ overstates the
+clearance by 1/cos(slope): on the pool's 45° ramps the hull came within δv/√2.
+
+The advance speed is scaled by ``max(0, 1 − |d − δv|/δv)`` so that a behaviour first
 regulates its distance, then moves along the profile (choice: it keeps the vehicle from
 sliding along a profile it is still far from or too close to).
 
@@ -195,6 +201,8 @@ class VerticalFollower:
     flipped : True while the heading is the transect heading + 180° (ceiling following).
     lip_depth : depth [m] of the ceiling being rounded at its lip, None otherwise.
     lip_rising : True while rising round that lip (``lip``).
+    distance_m, error_m, slope : the active behaviour's perpendicular distance d [m], δv − d
+        [m] and fit slope atan(a) [rad]; NaN without one.
     events : ``(kind, detail)`` list, drained by the caller.
     """
 
@@ -222,6 +230,7 @@ class VerticalFollower:
         self.flipped = False
         self.turning = False
         self.error_m = float("nan")
+        self.distance_m = float("nan")
         self.slope = float("nan")
         self._onset: dict[str, float] = {}
         self._search_depth: float | None = None
@@ -305,7 +314,7 @@ class VerticalFollower:
             # below the ceiling's depth the cliff region mixes the face above the lip with the
             # ceiling's underside (its mean reads long): rise backing away, no behaviour
             self.behaviour = self.active = "lip"
-            self.error_m = self.slope = float("nan")
+            self.error_m = self.distance_m = self.slope = float("nan")
             r = heading_rate(self.heading_ref, psi, self._heading_kp, self._turn_rate)
             return Setpoint(-self.cfg.lip_backoff_mps, 0.0, -self.cfg.advance_speed_mps, r, "lip")
         if self.lip_depth is not None:
@@ -383,7 +392,7 @@ class VerticalFollower:
         if chosen == "search":
             if self._search_depth is None:
                 self._search_depth = depth_m
-            self.error_m = float("nan")
+            self.error_m = self.distance_m = float("nan")
             self.slope = float("nan")
             w = self.depth_hold.step(self._search_depth, depth_m, dt)
             return Setpoint(v_adv, 0.0, w, r, "search")
@@ -394,7 +403,13 @@ class VerticalFollower:
             # engaged by the hand-over with a steep fit (a step's top seen edge-on by the
             # cliff region, a corner in the ceiling region): move square to the region
             a = 0.0
-        err = float(est.d) - self.offset_m
+        n = math.sqrt(1.0 + a * a)
+        # **(choice)** the distance kept is the perpendicular one to the fitted line, d̂ / √(1 +
+        # a²): the vehicle cannot pitch to square up to a sloping profile (roll and pitch are
+        # passive), so d̂ along the region's axis overstates the clearance by 1/cos(slope)
+        # (on the pool's 45° ramps the hull came within δv/√2)
+        self.distance_m = float(est.d) / n
+        err = self.distance_m - self.offset_m
         if chosen == "ceiling":
             # the lip's depth: the shallowest ceiling depth measured while following it (its
             # last d̂ mixes the lip's edge; rising clear of every point followed is safe)
@@ -405,7 +420,6 @@ class VerticalFollower:
                 self._ceiling_depth = min(self._ceiling_depth, depth_m - float(est.d))
         self.error_m = -err  # δv − d̂, like e_hf
         self.slope = math.atan(a)
-        n = math.sqrt(1.0 + a * a)
         adv = v_adv * max(0.0, 1.0 - abs(err) / self.offset_m) / n
         if chosen == "bottom":
             w = adv * a + self.z_pi.update(err, dt)

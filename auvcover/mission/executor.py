@@ -622,8 +622,7 @@ class TransectExecutor(Executor):
                 # sweeps across the structure, its distances say nothing of the profile
                 self.offset_m = _NAN if f.behaviour == "turn180" else f.offset_m
                 if f.behaviour in ("bottom", "cliff", "ceiling"):
-                    e = estimates[f.behaviour]
-                    self.d_est_m = float(e.d)
+                    self.d_est_m = f.distance_m  # perpendicular to the fitted line
                     self.e_hf_m = f.error_m
                     self.slope_rad = f.slope
                 else:

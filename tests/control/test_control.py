@@ -371,6 +371,19 @@ def test_vertical_bottom_cliff_signs():
     assert v2.behaviour == "search"
 
 
+def test_vertical_keeps_the_perpendicular_distance_on_a_slope():
+    """On a 45° bottom (a = −1: rising ahead) d̂ along z = 2√2 m is δv = 2 m from the line:
+    no heave correction, the advance at V along the tangent; the distance logged is 2 m."""
+    v = _vert(z_ki=0.0)
+    sp = v.step({"bottom": Est(d=2.0 * math.sqrt(2.0), a=-1.0)}, 0.0, 10.0, 0.1, 1.0)
+    assert v.behaviour == "bottom"
+    assert v.distance_m == pytest.approx(2.0) and v.error_m == pytest.approx(0.0, abs=1e-12)
+    assert sp.u == pytest.approx(0.3 / math.sqrt(2.0)) and sp.w == pytest.approx(sp.u * -1.0)
+    # the same d̂ on a flat bottom is 0.83 m too far: descend
+    sp = v.step({"bottom": Est(d=2.0 * math.sqrt(2.0), a=0.0)}, 0.0, 10.0, 0.1, 1.1)
+    assert v.distance_m == pytest.approx(2.83, abs=0.01) and sp.w > 0.2
+
+
 def test_cliff_hands_over_to_the_ceiling_it_climbs_into():
     v = _vert()
     v.step({"cliff": Est(d=2.0)}, 0.0, 10.0, 0.1, 0.0)
