@@ -56,7 +56,9 @@ starts ahead of it), and bottom following would sink back to it, meet the face a
 water in front of the edge). For ``crest_timeout_s``, or until the bottom region reads a
 surface within ``mux_hysteresis_m`` of that top, only profiles closer than δv + ``handover_m``
 are candidates and the bottom behaviour does not descend; with no candidate the vehicle holds
-its depth and advances (``search``) onto the top.
+its depth and advances (``search``) onto the top. While a climbed cliff's cells end below the
+vehicle, no ceiling is a candidate either: the step runs into no ceiling, and one seen then
+is an artifact of the edge.
 
 Ceiling lip (paper §7.1, Fig. 19/20: the C object is followed round its upper arm and over
 its top): when the ceiling is left for anything but a cliff ahead, it ended at a lip. After
@@ -264,6 +266,18 @@ class VerticalFollower:
 
     def _select(self, estimates: Mapping[str, EstimateLike], ahead_m: float) -> str:
         """The multiplexer with this follower's state (:func:`select_behaviour`)."""
+        cliff = estimates.get("cliff")
+        if (
+            self.active == "cliff"
+            and not self.flipped
+            and cliff is not None
+            and cliff.detected
+            and _span_end_z(cliff) > 0.0
+        ):
+            # the cliff being climbed ends below the vehicle (its top is passing under it): it
+            # runs into no ceiling, and a ceiling seen now is an artifact of the edge (the
+            # cone's returns at the convex corner)
+            estimates = {n: e for n, e in estimates.items() if n != "ceiling"}
         if self._crest_since is not None:
             # over a cliff's top: the bottom region still sees the level left behind; only a
             # profile within hand-over distance is a candidate, holding depth (search)

@@ -404,6 +404,22 @@ def test_cliff_hands_over_to_the_ceiling_it_climbs_into():
     )
 
 
+def test_no_ceiling_turn_while_cresting_a_cliff():
+    """A cliff whose cells end below the vehicle (a step's top passing under it) runs into no
+    ceiling: a ceiling fit seen then (cone returns at the edge) engages no 180° turn. The same
+    ceiling over a wall that spans the vehicle's level does."""
+    v = _vert()
+    top_below = Est(d=2.0, a=-2.4, b=4.3)  # (d̂ − b)/a = 0.96 m: the cells end below
+    v.step({"cliff": top_below}, 0.0, 16.5, 0.1, 0.0)
+    v.step({"cliff": top_below, "ceiling": Est(d=2.7, a=-1.1)}, 0.0, 16.5, 0.1, 0.1)
+    assert v.behaviour == "cliff" and not v.flipped
+    v = _vert()
+    wall = Est(d=2.0, a=0.0, b=2.0)
+    v.step({"cliff": wall}, 0.0, 16.5, 0.1, 0.0)
+    v.step({"cliff": wall, "ceiling": Est(d=2.7, a=-1.1)}, 0.0, 16.5, 0.1, 0.1)
+    assert v.behaviour == "turn180" and v.flipped
+
+
 def test_ceiling_turn_engages_and_reverts():
     v = _vert(turn_rate_degps=30.0)
     psi, dt, t = 0.0, 0.1, 0.0
