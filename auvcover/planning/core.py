@@ -21,12 +21,13 @@ import numpy as np
 import shapely
 
 from ..bathymetry.core import Bathymetry
+from ..bathymetry.query import depth_at
 from ..errors import PlanningError
 from .levels import delta_lambda, select_levels, validate_params
 from .offset import assign_edges, offset_paths
 from .ordering import chain, make_orderer, reroll
 from .slicing import make_slicer
-from .transits import make_clearance, plan_transit, seabed_fraction
+from .transits import make_clearance, plan_transit, sample_polyline3d, seabed_fraction
 from .types import CoveragePlan, Loop, PlanParams, Transit
 
 __all__ = ["plan", "default_launch", "start_heading", "cone_bias", "cone_bias_warnings"]
@@ -224,15 +225,11 @@ def cone_bias(
     the level before its axis reaches the contour.
 
     From each path point (``omega_m`` [m] from the contour) the beam is cast towards the
-    nearest contour point; its lower edge
-    ray, ``beam_width_rad``/2 below horizontal, returns first where the prior's depth rises
-    above it. A horizontal scan puts that return on the axis, so d̂ reads short by (distance
+    nearest contour point; its lower edge ray, ``beam_width_rad``/2 below horizontal,
+    returns first where the prior's depth rises above it (no-data counts as land). A horizontal scan puts that return on the axis, so d̂ reads short by (distance
     to the contour − distance to that hit); on a straight flank of slope s at distance Ω that
     is Ω·tan(β/2)/(tan s + tan(β/2)). 0 where the contour is hit first (a wall).
     """
-    from ..bathymetry.query import depth_at
-    from .transits import sample_polyline3d
-
     path = np.asarray(loop.path, dtype=float)
     wp = np.column_stack([path, np.zeros(len(path))])
     pts = sample_polyline3d(wp, step_m)[:, :2] if len(path) > 1 else path
@@ -261,7 +258,7 @@ def cone_bias(
     qe = pts[:, 1, None] + xs[None, :] * u[:, 1, None]
     depth = depth_at(bathy, qn, qe)
     lower = loop.depth_m + xs[None, :] * math.tan(0.5 * beam_width_rad)
-    above = (depth <= lower) & (xs[None, :] < dist[:, None])
+    above = ~(depth > lower) & (xs[None, :] < dist[:, None])  # NaN (no-data): land
     first = np.where(above.any(axis=1), xs[np.argmax(above, axis=1)], dist)
     return np.maximum(dist - first, 0.0)
 
