@@ -264,8 +264,20 @@ class VerticalFollower:
             else:
                 self._onset.pop(name, None)
 
-    def _select(self, estimates: Mapping[str, EstimateLike], ahead_m: float) -> str:
-        """The multiplexer with this follower's state (:func:`select_behaviour`)."""
+    def _select(self, estimates: Mapping[str, EstimateLike], ahead_m: float, depth_m: float) -> str:
+        """The multiplexer (:func:`select_behaviour`) over the regions this follower's state
+        lets compete (after a lip, over a crest, while cresting)."""
+        if self.lip_depth is not None:
+            # the ceiling region sees the lip just left from outside: no candidate until the
+            # vehicle follows the top of the object. That top lies above the ceiling's depth;
+            # a bottom at or below it is the lower end of the face above the lip, reaching
+            # into the front of the bottom region
+            lip = self.lip_depth
+            estimates = {
+                n: e
+                for n, e in estimates.items()
+                if n != "ceiling" and not (n == "bottom" and depth_m + float(e.d) >= lip)
+            }
         cliff = estimates.get("cliff")
         if (
             self.active == "cliff"
@@ -331,21 +343,10 @@ class VerticalFollower:
             self.error_m = self.distance_m = self.slope = float("nan")
             r = heading_rate(self.heading_ref, psi, self._heading_kp, self._turn_rate)
             return Setpoint(-self.cfg.lip_backoff_mps, 0.0, -self.cfg.advance_speed_mps, r, "lip")
-        if self.lip_depth is not None:
-            # the ceiling region sees the lip just left from outside: no candidate until the
-            # vehicle follows the top of the object. That top lies above the ceiling's depth;
-            # a bottom at or below it is the lower end of the face above the lip, reaching
-            # into the front of the bottom region
-            lip = self.lip_depth
-            estimates = {
-                n: e
-                for n, e in estimates.items()
-                if n != "ceiling" and not (n == "bottom" and depth_m + float(e.d) >= lip)
-            }
         ahead_m = self.offset_m + self.cfg.handover_m
         if self._crest_since is not None and t - self._crest_since > self.cfg.crest_timeout_s:
             self._crest_since = None
-        chosen = self._select(estimates, ahead_m)
+        chosen = self._select(estimates, ahead_m, depth_m)
         if (
             self._crest_since is None
             and self.active == "cliff"
@@ -359,7 +360,7 @@ class VerticalFollower:
             self.events.append(
                 ("crest", {"depth_m": round(depth_m, 3), "top_m": round(self._cliff_top, 3)})
             )
-            chosen = self._select(estimates, ahead_m)
+            chosen = self._select(estimates, ahead_m, depth_m)
         if chosen == "ceiling" or (
             chosen == "bottom"
             and depth_m + float(estimates["bottom"].d)
