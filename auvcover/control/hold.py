@@ -62,6 +62,10 @@ class CrossTrackHold:
         self.heading = float(heading_rad)
         self._c, self._s = math.cos(self.heading), math.sin(self.heading)
 
+    def along(self, north_m: float, east_m: float) -> float:
+        """Distance along the line from its origin [m], positive in its direction."""
+        return (north_m - self.origin[0]) * self._c + (east_m - self.origin[1]) * self._s
+
     def error(self, north_m: float, east_m: float) -> float:
         """Signed distance to the line [m], positive to starboard of its direction."""
         return -(north_m - self.origin[0]) * self._s + (east_m - self.origin[1]) * self._c

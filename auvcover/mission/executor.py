@@ -161,10 +161,10 @@ class Executor(ABC):
         self.reason = ""
         self.events: list[tuple[str, dict[str, Any]]] = []
         self._limits = vehicle_limits(mission.vehicle)
+        #: the mission's planned duration [s] (:func:`expected_duration`)
+        self.planned_s = expected_duration(mission)
         #: the mission is aborted after this long [s] (``mission_timeout_s`` or more)
-        self.mission_timeout_s = max(
-            self.cfg.mission_timeout_s, self.cfg.timeout_factor * expected_duration(mission)
-        )
+        self.mission_timeout_s = self._timeout(self.cfg.mission_timeout_s, self.planned_s)
         dc = mission.control.depth
         self._heading_kp = dc.heading_kp
         self._r_max = math.radians(dc.heading_rate_max_degps)
@@ -243,6 +243,10 @@ class Executor(ABC):
             self.abort(t, "mission_timeout")
             return np.zeros(4)
         return self._step(t, dt, eta, estimates)
+
+    def _timeout(self, base_s: float, planned_s: float) -> float:
+        """A timeout [s]: ``base_s``, or ``timeout_factor`` × the planned ``planned_s`` if longer."""
+        return max(base_s, self.cfg.timeout_factor * planned_s)
 
     @abstractmethod
     def _step(self, t: float, dt: float, eta: np.ndarray, estimates: dict[str, Any]) -> np.ndarray:
@@ -505,7 +509,7 @@ class CoverageExecutor(Executor):
     def _loop_timeout(self, loop: Loop) -> float:
         laps = self.cfg.laps if loop.closed else 1
         planned = loop.length_m * laps / self.mission.control.horizontal.sway_speed_mps
-        return max(self.cfg.loop_timeout_s, self.cfg.timeout_factor * planned)
+        return self._timeout(self.cfg.loop_timeout_s, planned)
 
     def _way_back(self, loop: Loop, eta: np.ndarray) -> np.ndarray:
         """Waypoints (k, 3) back to the end of an abandoned loop along its planned path.
@@ -556,8 +560,6 @@ class TransectExecutor(Executor):
         self.planned_loops = 1
         self.loop_index = -1
         self.heading_rad = math.radians(tr.heading_deg)
-        self._cos_h, self._sin_h = math.cos(self.heading_rad), math.sin(self.heading_rad)
-        self._planned_s = expected_duration(mission)
         self._surface_heading = self.heading_rad
         vc = mission.control.vertical
         self.follower = VerticalFollower(
@@ -571,6 +573,7 @@ class TransectExecutor(Executor):
             (tr.start_ne_m[0], tr.start_ne_m[1]),
             self.heading_rad,
         )
+        self._loop_timeout_s = self._timeout(self.cfg.loop_timeout_s, self.planned_s)
         self._way_out = (float(tr.start_ne_m[0]), float(tr.start_ne_m[1]))
         self.events.append(("transit_start", {"loop": 0, "waypoints": 1}))
 
@@ -601,15 +604,12 @@ class TransectExecutor(Executor):
             step = eta[:3] - self._last
             self._travelled += float(math.sqrt(step @ step))
             self._last = np.array(eta[:3], dtype=float)
-            along = (eta[0] - self._start[0]) * self._cos_h + (
-                eta[1] - self._start[1]
-            ) * self._sin_h
-            if along >= self.mission.transect.length_m:
+            if self.cross_track.along(eta[0], eta[1]) >= self.mission.transect.length_m:
                 detail = {"loop": 0, "lap": 0, "travelled_m": round(self._travelled, 1)}
                 self.events.append(("loop_complete", detail))
                 self.completed_loops = 1
                 self._end_follow(t)
-            elif t - self._t_loop > max(cfg.loop_timeout_s, cfg.timeout_factor * self._planned_s):
+            elif t - self._t_loop > self._loop_timeout_s:
                 self.events.append(("loop_timeout", {"loop": 0, "lap": 0}))
                 self._end_follow(t)
             else:

@@ -52,7 +52,7 @@ import numpy as np
 from ..errors import SimulationError
 from ..estimation import ProfileEstimator
 from ..mapping import LocalMap
-from ..mission.executor import Executor, expected_duration, make_executor
+from ..mission.executor import Executor, make_executor
 from ..mission.schema import Mission, mission_to_mapping
 from ..planning.io import plan_to_mapping
 from ..recording.writer import Recorder
@@ -359,7 +359,7 @@ def _run(
     est_period = mission.estimation.update_period_s
     log_period = 1.0 / mission.executor.log_rate_hz
     cloud_period = mission.executor.map_cloud_period_s
-    expected = expected_duration(mission)
+    expected = ex.planned_s
     limit_t = math.inf if duration_s is None else float(duration_s)
     timeout = ex.mission_timeout_s
     next_est = 0.0
