@@ -131,6 +131,20 @@ class HorizontalFollower:
         next to the hull), not a wall to the right: it must not trigger the 90° turn."""
         return bool(right.detected) and abs(right.a) <= self._lost_slope
 
+    def wall_to_starboard(self, right: EstimateLike) -> bool:
+        """A profile to starboard closer than δh (+ ``turn_lead_s`` × the commanded sway):
+        the concave corner the 90° turn is for."""
+        turn_at = self.offset_m + self.cfg.turn_lead_s * self._v_cmd
+        return self.lateral(right) and right.d < turn_at
+
+    def _circle(self) -> Setpoint:
+        """The recovery circle's setpoint: sway Vy round a centre δh ahead."""
+        vy = self.cfg.sway_speed_mps
+        self._v_cmd = vy
+        self.e_hf = float("nan")
+        self.slope = float("nan")
+        return Setpoint(0.0, vy, float("nan"), -vy / self.offset_m, RECOVERY)
+
     def step(
         self, front: EstimateLike, right: EstimateLike, psi: float, dt: float, t: float
     ) -> Setpoint:
@@ -158,8 +172,7 @@ class HorizontalFollower:
         elif self.mode == RECOVERY:
             self._rec_swept += abs(wrap_angle(psi - self._last_psi))
             self._last_psi = psi
-            turn_at = self.offset_m + self.cfg.turn_lead_s * self._v_cmd
-            wall_right = self.lateral(right) and right.d < turn_at
+            wall_right = self.wall_to_starboard(right)
             near = self.offset_m - self._dist_tol
             wall_ahead = self.frontal(front) and front.d < near
             if (
@@ -179,14 +192,9 @@ class HorizontalFollower:
                     self.events.append(
                         ("profile_lost", {"sector_deg": round(math.degrees(self._rec_swept), 1)})
                     )
-                vy = self.cfg.sway_speed_mps
-                self._v_cmd = vy
-                self.e_hf = float("nan")
-                self.slope = float("nan")
-                return Setpoint(0.0, vy, float("nan"), -vy / self.offset_m, RECOVERY)
+                return self._circle()
 
-        turn_at = self.offset_m + self.cfg.turn_lead_s * self._v_cmd
-        if self.lateral(right) and right.d < turn_at:
+        if self.wall_to_starboard(right):
             self.mode = TURN90
             self._turn_target = wrap_angle(psi + 0.5 * math.pi)
             self.events.append(("turn90", {"right_d_m": round(float(right.d), 3)}))
@@ -195,13 +203,9 @@ class HorizontalFollower:
             self.mode = RECOVERY
             self._rec_swept = 0.0
             self._last_psi = psi
-            self._v_cmd = self.cfg.sway_speed_mps
             reason = "not_frontal" if front.detected else "undetected"
             self.events.append(("recovery_start", {"reason": reason}))
-            vy = self.cfg.sway_speed_mps
-            self.e_hf = float("nan")
-            self.slope = float("nan")
-            return Setpoint(0.0, vy, float("nan"), -vy / self.offset_m, RECOVERY)
+            return self._circle()
         u, r, ok = self.regulate(front, dt)
         self._v_cmd = self.cfg.sway_speed_mps if ok else 0.0
         return Setpoint(u, self._v_cmd, float("nan"), r, FOLLOW)
