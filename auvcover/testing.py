@@ -2,8 +2,8 @@
 
 :func:`estimate` builds a real :class:`~auvcover.estimation.ProfileEstimate` with defaults,
 so follower and executor tests feed exactly the type the runner feeds them.
-:func:`cirs_tank_mission` builds the paper's pool trial on the shared CIRS mesh, for the
-acceptance test and the acceptance figures alike.
+:func:`cirs_tank_mission` and :func:`cirs_vertical_mission` build the paper's two pool trials
+on the shared CIRS mesh, for the acceptance tests and the acceptance figures alike.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from .estimation.profile import ProfileEstimate
 if TYPE_CHECKING:
     from .mission.schema import Mission
 
-__all__ = ["estimate", "cirs_tank_mission"]
+__all__ = ["estimate", "cirs_tank_mission", "cirs_vertical_mission"]
 
 #: the sections of the tank set-up that replace a planned mission's defaults
 _TANK_SECTIONS = (
@@ -75,3 +75,13 @@ def cirs_tank_mission(
     return dataclasses.replace(
         load_mission(planned.mission_path), **{k: getattr(tank, k) for k in _TANK_SECTIONS}
     )
+
+
+def cirs_vertical_mission(
+    obj_path: str | os.PathLike[str], vertical_mission: str | os.PathLike[str]
+) -> Mission:
+    """The paper's vertical pool trial (§7.3, Fig. 22) on the CIRS mesh ``obj_path``: the
+    transect ``vertical_mission`` (``missions/pool_vertical.yaml``) flown in that world."""
+    from .mission.schema import apply_overrides, load_mission
+
+    return apply_overrides(load_mission(vertical_mission), [f"world.source={obj_path}"])[0]

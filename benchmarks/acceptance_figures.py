@@ -6,8 +6,9 @@ Run from the repository root::
 
 Flies the seamount mission over seeds 0–4, the pier, the C-object transect, the shipped pool
 missions (horizontal and vertical) and the shared CIRS pool mesh (planned at 4 m, δh 1.5 m,
-with the tank set-up of ``missions/pool.yaml``; and the vertical transect on it), and prints loops, true distance error RMS / max, collisions, near
-misses, 90° turns, recoveries, ceiling turns, minimum clearance and real-time factor.
+with the tank set-up of ``missions/pool.yaml``; and the vertical transect on it), and prints
+loops, true distance error RMS / max, collisions, near misses, 90° turns, recoveries,
+ceiling turns, minimum clearance and real-time factor.
 ``tests/test_acceptance_run.py`` asserts the bounds on the same cases. ``--medes`` also plans
 the Medes Islands at Ω = 20 m and flies it (real coastline; about 4 minutes).
 """
@@ -18,12 +19,12 @@ import sys
 import tempfile
 from pathlib import Path
 
-from auvcover.mission.schema import apply_overrides, load_mission
+from auvcover.mission.schema import load_mission
 from auvcover.planning import PlanParams
 from auvcover.planning.export import plan_file
 from auvcover.recording import Recorder
 from auvcover.sim.runner import MissionResult, run
-from auvcover.testing import cirs_tank_mission
+from auvcover.testing import cirs_tank_mission, cirs_vertical_mission
 
 REPO = Path(__file__).resolve().parents[1]
 CIRS = REPO.parent / "shared" / "data" / "cirs_tank" / "cirs_tank.obj"
@@ -56,9 +57,7 @@ def main() -> None:
             return
         cirs = cirs_tank_mission(CIRS, tmp, REPO / "missions" / "pool.yaml")
         show("CIRS pool", run(cirs, Recorder(tmp / "cirs.mcap")))
-        vertical, _ = apply_overrides(
-            load_mission(REPO / "missions" / "pool_vertical.yaml"), [f"world.source={CIRS}"]
-        )
+        vertical = cirs_vertical_mission(CIRS, REPO / "missions" / "pool_vertical.yaml")
         show("CIRS pool vertical", run(vertical, Recorder(tmp / "cirs_v.mcap")))
         if "--medes" in sys.argv:
             # real coastline, not an acceptance case of the issue (about 4 min here)

@@ -10,13 +10,13 @@ import math
 import numpy as np
 import pytest
 
-from auvcover.mission.schema import apply_overrides, load_mission
+from auvcover.mission.schema import load_mission
 from auvcover.planning import PlanParams
 from auvcover.planning.export import plan_file
 from auvcover.recording import Recorder, read_log
 from auvcover.sim.runner import component_rngs, run
 from auvcover.sim.world import load_world
-from auvcover.testing import cirs_tank_mission
+from auvcover.testing import cirs_tank_mission, cirs_vertical_mission
 
 SEEDS = (0, 1, 2, 3, 4)
 
@@ -161,8 +161,7 @@ def test_pool_vertical_along_the_v_bottom(repo, tmp_path, seed):
 
 def test_cirs_pool_vertical_along_the_v_bottom(cirs_tank_obj, repo, tmp_path):
     """The same transect on the shared CIRS mesh (its ramps are rounded at both ends)."""
-    m = load_mission(repo / "missions" / "pool_vertical.yaml")
-    m, _ = apply_overrides(m, [f"world.source={cirs_tank_obj}"])
+    m = cirs_vertical_mission(cirs_tank_obj, repo / "missions" / "pool_vertical.yaml")
     _check_pool_vertical(m, tmp_path, 0)
 
 
