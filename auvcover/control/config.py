@@ -11,7 +11,11 @@ __all__ = ["HorizontalConfig", "VerticalConfig", "DepthConfig", "ControlConfig"]
 
 @dataclass(frozen=True)
 class HorizontalConfig:
-    offset_m: float = field(5.0, doc="δh, desired frontal distance to the profile", gt=0.0)
+    offset_m: float = field(
+        5.0,
+        doc="δh, desired frontal distance to the profile; a coverage mission follows at its plan's Ω, which `plan` also writes here",
+        gt=0.0,
+    )
     sway_speed_mps: float = field(0.3, doc="Vy, constant sway speed to starboard", gt=0.0)
     distance_tolerance_m: float = field(0.5, doc="|e_hf| below which the vehicle sways", gt=0.0)
     slope_tolerance_deg: float = field(10.0, doc="|atan a| below which the vehicle sways", gt=0.0)

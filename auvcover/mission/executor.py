@@ -277,7 +277,7 @@ class CoverageExecutor(Executor):
         self.plan = plan
         self.planned_loops = len(plan.loops)
         hc = mission.control.horizontal
-        self.follower = HorizontalFollower(hc, offset_m=plan.params.offset_m)
+        self.follower = HorizontalFollower(hc, offset_m=mission.offset_m)
         self.loop_index = 0
         self._surface_heading = plan.loops[0].start_heading_rad
         self._begin_transit(0, 0.0, first=True)

@@ -164,6 +164,23 @@ class Mission:
     transect: TransectConfig = TransectConfig()
     base_dir: Path = Path(".")
 
+    @property
+    def offset_key(self) -> str:
+        """Where the offset δ followed comes from: the plan's Ω for a coverage mission (the
+        horizontal follower keeps it), ``control.vertical.offset_m`` for a transect."""
+        if self.type == "transect":
+            return "control.vertical.offset_m"
+        return "plan.params.offset_m" if self.plan is not None else "control.horizontal.offset_m"
+
+    @property
+    def offset_m(self) -> float:
+        """The offset δ followed [m] (see :attr:`offset_key`)."""
+        if self.type == "transect":
+            return self.control.vertical.offset_m
+        if self.plan is not None:
+            return self.plan.params.offset_m
+        return self.control.horizontal.offset_m
+
     def world_path(self) -> str:
         """World source resolved against the mission file's folder (``builtin:`` kept)."""
         src = self.world.source
@@ -244,11 +261,9 @@ def check_sonar_range(m: Mission, where: str) -> None:
     """The followed offset must lie well inside the sonar's range (at the end of the range
     the profile is seen by a few returns, if at all, and the approach never engages).
     ``where`` names the value (a file's key path or a flag)."""
-    mode = "vertical" if m.type == "transect" else "horizontal"
-    offset = getattr(m.control, mode).offset_m
+    offset, key = m.offset_m, m.offset_key
     need = sonar_range_needed(offset, m.vehicle)
     if m.sonar.max_range_m < need:
-        key = f"control.{mode}.offset_m"
         raise MissionError(
             f"{m.sonar.max_range_m:g} m is too short to follow at {key} = {offset:g} m: it needs "
             f"at least 1.5 offsets plus the hull length, {need:g} m",

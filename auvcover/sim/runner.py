@@ -326,10 +326,7 @@ def _run(
     sonar = Sonar(mission.sonar, world, rngs["sonar"])
     sonar.set_plane(plane)
     local_map = LocalMap(mission.mapping, max_range_m=mission.sonar.max_range_m)
-    if plane == "horizontal":
-        offset = mission.plan.params.offset_m
-    else:
-        offset = mission.control.vertical.offset_m
+    offset = mission.offset_m
     estimator = ProfileEstimator(plane, offset, mission.vehicle, mission.estimation)
     safety = _Safety(mission, world)
     max_range = mission.sonar.max_range_m
