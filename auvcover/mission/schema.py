@@ -371,8 +371,8 @@ def apply_overrides(
     ``# reason`` is returned, to be written as a comment on that key by
     :func:`dump_mission`. Every value is validated like the mission file; errors name
     ``where`` and the key path. ``check_range=False`` skips the check of the sonar range
-    against the offset (for checking values before the mission they go into exists). The ``plan`` is computed, not overridden: use the planning
-    options.
+    against the offset (for checking values before the mission they go into exists). The
+    ``plan`` is computed, not overridden: use the planning options.
 
     Returns
     -------

@@ -226,9 +226,10 @@ def cone_bias(
 
     From each path point (``omega_m`` [m] from the contour) the beam is cast towards the
     nearest contour point; its lower edge ray, ``beam_width_rad``/2 below horizontal,
-    returns first where the prior's depth rises above it (no-data counts as land). A horizontal scan puts that return on the axis, so d̂ reads short by (distance
-    to the contour − distance to that hit); on a straight flank of slope s at distance Ω that
-    is Ω·tan(β/2)/(tan s + tan(β/2)). 0 where the contour is hit first (a wall).
+    returns first where the prior's depth rises above it (no-data counts as land). A
+    horizontal scan puts that return on the axis, so d̂ reads short by (distance to the
+    contour − distance to that hit); on a straight flank of slope s at distance Ω that is
+    Ω·tan(β/2)/(tan s + tan(β/2)). 0 where the contour is hit first (a wall).
     """
     path = np.asarray(loop.path, dtype=float)
     wp = np.column_stack([path, np.zeros(len(path))])

@@ -234,6 +234,10 @@ def plot_side_view(log: MissionLog, mesh, cfg: FigureConfig) -> Figure:
     n0, e0 = (float(v) for v in tr["start_ne_m"])
     psi = math.radians(float(tr["heading_deg"]))
     c, s = math.cos(psi), math.sin(psi)
+
+    def along_of(north, east):
+        return (north - n0) * c + (east - e0) * s
+
     fig = _new((9, 5))
     ax = fig.subplots()
     if mesh is not None:
@@ -246,19 +250,18 @@ def plot_side_view(log: MissionLog, mesh, cfg: FigureConfig) -> Figure:
             mesh, plane_normal=[-s, c, 0.0], plane_origin=[n0, e0, 0.0]
         )
         if len(seg):
-            along = (seg[:, :, 0] - n0) * c + (seg[:, :, 1] - e0) * s
-            lines = np.stack([along, seg[:, :, 2]], axis=2)
+            lines = np.stack([along_of(seg[:, :, 0], seg[:, :, 1]), seg[:, :, 2]], axis=2)
             ax.add_collection(LineCollection(lines, colors="k", linewidths=1.0, label="structure"))
     ep = np.asarray(log.est_pose, dtype=float)
     ax.plot(
-        (ep[:, 0] - n0) * c + (ep[:, 1] - e0) * s,
+        along_of(ep[:, 0], ep[:, 1]),
         ep[:, 2],
         color="0.5",
         lw=0.8,
         label="navigation",
     )
     tp = np.asarray(log.true_pose, dtype=float)
-    along = (tp[:, 0] - n0) * c + (tp[:, 1] - e0) * s
+    along = along_of(tp[:, 0], tp[:, 1])
     for i, name in enumerate(dict.fromkeys(str(b) for b in log.behaviour)):
         sel = log.behaviour == name
         ax.plot(
