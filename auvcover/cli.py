@@ -414,7 +414,7 @@ def report_cmd(
 
     from .errors import EXIT_GATE_FAILED
     from .report import evaluate_gates, parse_gate
-    from .report.html import headline_rows
+    from .report.html import headline_rows, report_notes
     from .report.output import _clean, report_log_file
 
     fail_if = list(fail_if or [])
@@ -432,6 +432,8 @@ def report_cmd(
         for label, value in headline_rows(doc):
             table.add_row(Text(label), Text(value))
         console.print(table)
+        for note in report_notes(doc):
+            console.print(Text(f"note: {note}"))
         console.print(f"world: {escape(str(source))}")
         console.print(f"report: {escape(str(paths['html']))}")
     failed = [r for r in results if r.failed]

@@ -106,7 +106,7 @@ def plan(bathy: Bathymetry, params: PlanParams) -> CoveragePlan:
         for p in pieces:
             if p.length_m < params.min_path_length_m:
                 dropped.append(
-                    f"level {depth:g} m: path near {_where(p.points[0])} only {p.length_m:.1f} m "
+                    f"level {depth:.2f} m: path near {_where(p.points[0])} only {p.length_m:.1f} m "
                     f"long at Ω = {omega:g} m (< {params.min_path_length_m:g} m), too small to follow"
                 )
                 continue
@@ -115,7 +115,7 @@ def plan(bathy: Bathymetry, params: PlanParams) -> CoveragePlan:
                 continue
             frac = seabed_fraction(seabed, p.points, float(depth), params.transit_step_m)
             what = (
-                f"level {depth:g} m: path near {_where(p.points[0])} ({p.length_m:.0f} m) runs "
+                f"level {depth:.2f} m: path near {_where(p.points[0])} ({p.length_m:.0f} m) runs "
                 f"within {params.seabed_clearance_m:g} m of the seabed over {100 * frac:.0f}% "
                 "of its length"
             )
@@ -133,18 +133,18 @@ def plan(bathy: Bathymetry, params: PlanParams) -> CoveragePlan:
             kind = "closed" if e.closed else "open"
             if frac == 0.0:
                 dropped.append(
-                    f"level {depth:g} m: {kind} edge near {_where(e.points[0])} "
+                    f"level {depth:.2f} m: {kind} edge near {_where(e.points[0])} "
                     f"({e.length_m:.1f} m) cannot be followed at Ω = {omega:g} m "
                     "(the offset collapses or lies outside the data)"
                 )
             elif 1.0 - frac > params.report_uncovered_fraction:
                 warnings.append(
-                    f"level {depth:g} m: {kind} edge near {_where(e.points[0])} "
+                    f"level {depth:.2f} m: {kind} edge near {_where(e.points[0])} "
                     f"({e.length_m:.1f} m) is {100 * (1 - frac):.0f}% out of reach of every path "
                     "(narrow passage or merged offsets)"
                 )
         if not keep:
-            dropped.append(f"level {depth:g} m: no followable path at Ω = {omega:g} m")
+            dropped.append(f"level {depth:.2f} m: no followable path at Ω = {omega:g} m")
             continue
         n_closed = sum(e.closed for e in sec.edges)
         per_level.append((float(depth), sec, keep, service, (n_closed, len(sec.edges) - n_closed)))
@@ -274,7 +274,7 @@ def cone_bias_warnings(
         bias = cone_bias(bathy, loop, cplan.params.offset_m, math.radians(beam_width_deg))
         if len(bias) and float(np.median(bias)) > tolerance_m:
             out.append(
-                f"level {loop.depth_m:g} m: path near {_where(loop.path[0])} "
+                f"level {loop.depth_m:.2f} m: path near {_where(loop.path[0])} "
                 f"({loop.length_m:.0f} m): the {beam_width_deg:g}° sonar beam returns first "
                 f"from the flank below the level: d̂ will read about {np.median(bias):.1f} m "
                 f"short (median; {np.percentile(bias, 90):.1f} m at p90), and the vehicle will "

@@ -104,9 +104,25 @@ def _coverage(log: MissionLog, mesh: trimesh.Trimesh, cfg: ReportConfig):
     summit = cov.summit_depth(mesh, area)
     depth = max(summit - altitude, cfg.coverage.overhead_min_depth_m)
     overlap = plan.params.overlap
-    # footprint width on the summit, where the survey is closest to the structure
-    spacing = 2.0 * (summit - depth) * np.tan(0.5 * camera.aperture_rad) * (1.0 - overlap)
+    # footprint width on the summit, where the survey is closest to the structure; a
+    # structure that rises above the survey (an island) is seen first at the band's top
+    above = summit - depth if summit > depth else float(band[0]) - depth
+    spacing = 2.0 * above * np.tan(0.5 * camera.aperture_rad) * (1.0 - overlap)
     spacing = max(spacing, cfg.coverage.pose_spacing_m)
+    note = None
+    if depth > summit - altitude + 1e-9:
+        top = f"{summit:.1f} m depth" if summit >= 0.0 else f"{-summit:.1f} m above the surface"
+        note = (
+            f"the structure rises to {top}: the overhead survey flies at its "
+            f"minimum depth {depth:.1f} m (coverage.overhead_min_depth_m) instead of "
+            f"{altitude:g} m above the summit"
+        )
+        gap = float(band[0]) - depth
+        if gap > camera.range_m:
+            note += (
+                f", {gap:.1f} m above the target band, beyond the camera's "
+                f"{camera.range_m:g} m range"
+            )
     opos, oaxes, info = cov.lawnmower_cameras(area, depth, spacing, cfg.coverage.pose_spacing_m)
     over = cov.camera_coverage(mesh, faces, opos, oaxes, camera, cfg.coverage)
     over.summary.update(
@@ -116,6 +132,8 @@ def _coverage(log: MissionLog, mesh: trimesh.Trimesh, cfg: ReportConfig):
         line_spacing_m=float(spacing),
         **info,
     )
+    if note is not None:
+        over.summary["note"] = note
     return follow, over, None
 
 

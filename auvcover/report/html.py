@@ -17,6 +17,7 @@ body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:2em a
 h1{font-size:1.5em}h2{font-size:1.2em;border-bottom:1px solid #ddd;padding-bottom:.2em;margin-top:1.6em}
 table{border-collapse:collapse;margin:.5em 0}td,th{border:1px solid #ccc;padding:.25em .6em;text-align:right}
 th{background:#f3f3f3}td:first-child,th:first-child{text-align:left}
+p.note{color:#8a5a00;font-size:.9em}
 figure{margin:1em 0}figure img{max-width:100%;border:1px solid #eee}figcaption{font-size:.9em;color:#555}
 pre{background:#f7f7f7;padding:1em;overflow:auto;font-size:.8em}
 """
@@ -82,6 +83,18 @@ def headline_rows(doc: dict[str, Any]) -> list[tuple[str, str]]:
     return rows
 
 
+def report_notes(doc: dict[str, Any]) -> list[str]:
+    """Why a headline figure is missing or not what it seems, for the HTML and the terminal."""
+    notes = []
+    cov = doc.get("coverage", {})
+    if "reason" in cov:
+        notes.append(f"coverage not computed: {cov['reason']}")
+    over = doc.get("overhead_survey", {})
+    if "note" in over:
+        notes.append(f"overhead survey: {over['note']}")
+    return notes
+
+
 def _table(header: list[str], rows: list[list[str]]) -> str:
     th = "".join(f"<th>{html.escape(h)}</th>" for h in header)
     body = "".join(
@@ -111,6 +124,7 @@ def render_html(
         "<h2>Summary</h2>",
         _table(["figure", "value"], [[a, b] for a, b in headline_rows(doc)]),
     ]
+    parts += [f'<p class="note">{html.escape(n)}</p>' for n in report_notes(doc)]
     loops = doc.get("per_loop", [])
     if loops:
         rows = []

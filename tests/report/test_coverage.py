@@ -176,3 +176,23 @@ def test_report_coverage_and_overhead(circle, small_cylinder):
     assert over["fraction"] == 0.0
     hist = cov["incidence_deg"]["histogram"]
     assert sum(hist["area_fraction"]) == pytest.approx(cov["fraction"])
+
+
+def test_overhead_survey_over_an_island(circle):
+    """A structure that breaks the surface: the survey flies at its minimum depth, says so."""
+    island = cylinder_mesh(10.0, -2.0, 30.0, 128, 40)  # r = 10 m, 2 m above the surface
+    doc = report(circle, world_mesh=island).doc
+    over = doc["overhead_survey"]
+    assert over["summit_depth_m"] == pytest.approx(-2.0)
+    assert over["depth_m"] == pytest.approx(1.0)  # coverage.overhead_min_depth_m
+    # lines spaced by the footprint on the target band's top (17.1 m), not on the summit
+    top = Z0 - OMEGA * math.tan(math.radians(30.0))
+    assert over["line_spacing_m"] == pytest.approx(2.0 * (top - 1.0) * math.tan(math.radians(30.0)))
+    assert over["note"].startswith("the structure rises to 2.0 m above the surface")
+    assert "16.1 m above the target band, beyond the camera's 10 m range" in over["note"]
+    assert (
+        "note"
+        not in report(circle, world_mesh=cylinder_mesh(10.0, 10.0, 30.0, 128, 40)).doc[
+            "overhead_survey"
+        ]
+    )
