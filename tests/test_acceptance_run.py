@@ -128,14 +128,21 @@ def test_cirs_pool_two_laps(cirs_tank_obj, repo, tmp_path):
     _check_pool_two_laps(m, tmp_path / "cirs.mcap")
 
 
-def test_shipped_pool_mission_two_laps(repo, tmp_path):
-    """The same acceptance on missions/pool.yaml as shipped (bathymetry/pool.obj blueprint)."""
-    _check_pool_two_laps(load_mission(repo / "missions" / "pool.yaml"), tmp_path / "pool.mcap")
+@pytest.mark.parametrize("seed", [0, 14, 19, 24, 26, 27])
+def test_shipped_pool_mission_two_laps(repo, tmp_path, seed):
+    """The same acceptance on missions/pool.yaml as shipped (bathymetry/pool.obj blueprint).
+
+    Seeds 14, 19, 24, 26 and 27 are the five of 0-29 that collided before the side-wall
+    memory (``control.horizontal.side_memory_s``): the side wall seen once, then lost from
+    the right region for a sonar sweep. Seeds 14 and 27 then drove through the wall (the
+    back-off was not renewed) and never closed the loop."""
+    m = load_mission(repo / "missions" / "pool.yaml")
+    _check_pool_two_laps(m, tmp_path / "pool.mcap", seed)
 
 
-def _check_pool_two_laps(m, path):
+def _check_pool_two_laps(m, path, seed=None):
     assert m.executor.laps == 2
-    res = run(m, Recorder(path))
+    res = run(m, Recorder(path), seed=seed)
     assert res.completed_loops == res.planned_loops == 1 and not res.aborted, res
     assert res.collisions == 0, res
     assert res.max_true_error_m <= 1.0, res

@@ -12,6 +12,15 @@ Rules, in the order they are checked each step:
    A right-region fit ``y = a·x + b`` steeper than ``lost_slope_deg`` does not count: it is
    the wall *ahead* seen edge-on (when δh is small next to the hull, as in a 1.5 m pool
    run, the front wall's cells reach into the right region), not a wall to starboard.
+   **(choice)** A side wall stays in mind for ``side_memory_s`` after the right region
+   stops detecting it: its last d̂, shortened by the sway commanded since, still triggers
+   the turn. The scanning sonar looks to starboard once per sweep, and the few cells of
+   a side wall seen ahead of the beam leave the hull-long region as soon as the vehicle
+   surges back a little; without the memory the vehicle swayed on blind for a whole
+   sweep (measured in the pool, seed 14: the wall seen at 2.36 m, next seen at 0.60 m,
+   then a collision). The memory is dropped when a turn or a recovery starts, and only
+   detections made while following are remembered (measured on the CIRS mesh, seed 10: a
+   detection during a turn, 3.2 m to starboard, triggered a needless turn 4.6 s later).
 2. **Recovery** (``recovery``): if the *front* region does not detect a profile, or its fit
    is steeper than ``lost_slope_deg`` (|atan a| — at a convex 90° corner the wall ends and the
    region sees the next face edge-on, which is no frontal profile), the vehicle
@@ -103,6 +112,7 @@ class HorizontalFollower:
         self._v_cmd = 0.0
         self._rec_swept = 0.0
         self._last_psi = 0.0
+        self._forget_side()
         self.e_hf = float("nan")
         self.slope = float("nan")
 
@@ -131,11 +141,36 @@ class HorizontalFollower:
         next to the hull), not a wall to the right: it must not trigger the 90° turn."""
         return bool(right.detected) and abs(right.a) <= self._lost_slope
 
-    def wall_to_starboard(self, right: EstimateLike) -> bool:
+    def _forget_side(self) -> None:
+        self._side_d = math.nan  # the remembered side wall's distance, swayed since
+        self._side_t = -math.inf  # when the right region last detected it
+        self._side_carry = False  # detected while following: may be carried by the sway
+
+    def _remember_side(self, right: EstimateLike, dt: float, t: float) -> None:
+        """Refresh the side wall from a lateral right estimate, else carry it by the sway
+        commanded. Only while following: in a turn or a recovery circle the body rotates,
+        the right region sweeps over other walls, and only a fresh detection counts."""
+        following = self.mode == FOLLOW
+        if self.lateral(right):
+            self._side_d = float(right.d)
+            self._side_t = t
+            self._side_carry = following
+        elif following and self._side_carry and t - self._side_t <= self.cfg.side_memory_s:
+            self._side_d -= self._v_cmd * dt
+        else:
+            self._forget_side()
+
+    def side_distance(self) -> float:
+        """The distance [m] to the wall to starboard: the right region's d̂, or within
+        ``side_memory_s`` of its last detection that d̂ less the sway commanded since; NaN
+        when no side wall is known."""
+        return self._side_d
+
+    def wall_to_starboard(self) -> bool:
         """A profile to starboard closer than δh (+ ``turn_lead_s`` × the commanded sway):
         the concave corner the 90° turn is for."""
         turn_at = self.offset_m + self.cfg.turn_lead_s * self._v_cmd
-        return self.lateral(right) and right.d < turn_at
+        return self._side_d < turn_at
 
     def _circle(self) -> Setpoint:
         """The recovery circle's setpoint: sway Vy round a centre δh ahead."""
@@ -160,6 +195,7 @@ class HorizontalFollower:
         -------
         Setpoint with u, v, r (w is left to the depth hold).
         """
+        self._remember_side(right, dt, t)
         if self.mode == TURN90:
             err = wrap_angle(self._turn_target - psi)
             self._v_cmd = 0.0
@@ -172,7 +208,7 @@ class HorizontalFollower:
         elif self.mode == RECOVERY:
             self._rec_swept += abs(wrap_angle(psi - self._last_psi))
             self._last_psi = psi
-            wall_right = self.wall_to_starboard(right)
+            wall_right = self.wall_to_starboard()
             near = self.offset_m - self._dist_tol
             wall_ahead = self.frontal(front) and front.d < near
             if (
@@ -194,13 +230,18 @@ class HorizontalFollower:
                     )
                 return self._circle()
 
-        if self.wall_to_starboard(right):
+        if self.wall_to_starboard():
             self.mode = TURN90
             self._turn_target = wrap_angle(psi + 0.5 * math.pi)
-            self.events.append(("turn90", {"right_d_m": round(float(right.d), 3)}))
+            detail: dict[str, Any] = {"right_d_m": round(self._side_d, 3)}
+            if self._side_t < t:
+                detail["remembered_s"] = round(t - self._side_t, 2)
+            self.events.append(("turn90", detail))
+            self._forget_side()
             return Setpoint(0.0, 0.0, float("nan"), self._turn_rate, TURN90)
         if not self.frontal(front):
             self.mode = RECOVERY
+            self._forget_side()
             self._rec_swept = 0.0
             self._last_psi = psi
             reason = "not_frontal" if front.detected else "undetected"

@@ -221,11 +221,17 @@ class _Safety:
                     events.append(("collision", detail))
                 self.back_dir = self._gradient(eta)
                 self.back_until = t + self.back_off_s
-            elif c <= 0.0 and not self.episode_collided:
-                # the same episode got worse: it is a collision after all (counted once)
-                self.collisions += 1
-                self.episode_collided = True
-                events.append(("collision", {"clearance_m": round(c, 3)}))
+            else:
+                if c <= 0.0 and not self.episode_collided:
+                    # the same episode got worse: it is a collision after all (counted once)
+                    self.collisions += 1
+                    self.episode_collided = True
+                    events.append(("collision", {"clearance_m": round(c, 3)}))
+                if t >= self.back_until:
+                    # still inside the margin after backing off: back off again, or the
+                    # follower drives on into the structure and the hull passes through it
+                    self.back_dir = self._gradient(eta)
+                    self.back_until = t + self.back_off_s
         elif self.in_contact and t >= self.back_until:
             self.in_contact = False
         return c

@@ -40,7 +40,7 @@ def test_medes_keeps_only_paths_clear_of_the_seabed(medes_asc):
     assert p.delta_lambda_m == pytest.approx(5.7735, abs=1e-4)
     # five levels by Δλ; the three shallowest have no path clear of the seabed
     assert p.levels_m == pytest.approx((26.20, 20.43), abs=0.01)
-    for d in ("14.6538", "8.88025", "3.10675"):
+    for d in ("14.65", "8.88", "3.11"):
         assert f"level {d} m: no followable path at Ω = 5 m" in p.dropped
     seabed_drops = [d for d in p.dropped if "of the seabed over" in d]
     assert len(seabed_drops) >= 10
