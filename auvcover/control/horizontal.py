@@ -18,9 +18,12 @@ Rules, in the order they are checked each step:
    a side wall seen ahead of the beam leave the hull-long region as soon as the vehicle
    surges back a little; without the memory the vehicle swayed on blind for a whole
    sweep (measured in the pool, seed 14: the wall seen at 2.36 m, next seen at 0.60 m,
-   then a collision). The memory is dropped when a turn or a recovery starts, and only
-   detections made while following are remembered (measured on the CIRS mesh, seed 10: a
-   detection during a turn, 3.2 m to starboard, triggered a needless turn 4.6 s later).
+   then a collision). Only detections made while following are remembered (on the CIRS
+   mesh, seed 10, a detection during a turn, 3.2 m to starboard, triggered a needless turn
+   4.6 s later), and the memory is dropped when a turn or a recovery starts, when the
+   heading has turned by more than ``slope_tolerance_deg`` since, or when the right region
+   detects a non-lateral profile (at Ω = 3 m on the seamount, cone returns of the flank
+   below, remembered through a 60° yaw, triggered two needless turns).
 2. **Recovery** (``recovery``): if the *front* region does not detect a profile, or its fit
    is steeper than ``lost_slope_deg`` (|atan a| — at a convex 90° corner the wall ends and the
    region sees the next face edge-on, which is no frontal profile), the vehicle
@@ -145,17 +148,28 @@ class HorizontalFollower:
         self._side_d = math.nan  # the remembered side wall's distance, swayed since
         self._side_t = -math.inf  # when the right region last detected it
         self._side_carry = False  # detected while following: may be carried by the sway
+        self._side_psi = 0.0  # the heading it was detected at
 
-    def _remember_side(self, right: EstimateLike, dt: float, t: float) -> None:
+    def _remember_side(self, right: EstimateLike, psi: float, dt: float, t: float) -> None:
         """Refresh the side wall from a lateral right estimate, else carry it by the sway
-        commanded. Only while following: in a turn or a recovery circle the body rotates,
-        the right region sweeps over other walls, and only a fresh detection counts."""
+        commanded, while the geometry it was seen in holds: following (in a turn or a
+        recovery circle the right region sweeps over other walls), the heading within
+        ``slope_tolerance_deg`` of the heading it was seen at, and the right region seeing
+        nothing else (a steep fit there is the wall ahead: the corner is no longer where
+        it was remembered)."""
         following = self.mode == FOLLOW
         if self.lateral(right):
             self._side_d = float(right.d)
             self._side_t = t
+            self._side_psi = psi
             self._side_carry = following
-        elif following and self._side_carry and t - self._side_t <= self.cfg.side_memory_s:
+        elif (
+            following
+            and self._side_carry
+            and not right.detected
+            and t - self._side_t <= self.cfg.side_memory_s
+            and abs(wrap_angle(psi - self._side_psi)) <= self._slope_tol
+        ):
             self._side_d -= self._v_cmd * dt
         else:
             self._forget_side()
@@ -195,7 +209,7 @@ class HorizontalFollower:
         -------
         Setpoint with u, v, r (w is left to the depth hold).
         """
-        self._remember_side(right, dt, t)
+        self._remember_side(right, psi, dt, t)
         if self.mode == TURN90:
             err = wrap_angle(self._turn_target - psi)
             self._v_cmd = 0.0

@@ -227,9 +227,10 @@ class _Safety:
                     self.collisions += 1
                     self.episode_collided = True
                     events.append(("collision", {"clearance_m": round(c, 3)}))
-                if t >= self.back_until:
-                    # still inside the margin after backing off: back off again, or the
-                    # follower drives on into the structure and the hull passes through it
+                if c <= 0.0 and t >= self.back_until:
+                    # still in contact after backing off: back off again, or the follower
+                    # drives on into the structure and the hull passes through it (inside
+                    # the margin but clear, the follower takes over as before)
                     self.back_dir = self._gradient(eta)
                     self.back_until = t + self.back_off_s
         elif self.in_contact and t >= self.back_until:

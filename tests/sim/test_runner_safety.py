@@ -40,12 +40,12 @@ def test_each_episode_counts_once():
 
 
 def test_back_off_is_renewed_while_still_inside_the_margin():
-    # the pool, seed 14: after one back-off the vehicle was still in contact, the follower
+    # the pool, seed 14: after one back-off the hull was still in contact, the follower
     # took over again and drove the hull through the wall (clearance down to −0.5 m)
     m = Mission(origin=np.zeros(3))
     back = m.executor.back_off_s
     margin = m.vehicle.safety_margin_m
-    world = _ScriptedWorld([margin - 0.1, -0.05, -0.02, margin + 0.5])
+    world = _ScriptedWorld([margin - 0.1, -0.05, -0.02, 0.5 * margin, margin + 0.5])
     safety = _Safety(m, world)
     dirs = iter([np.array([-1.0, 0.0, 0.0]), np.array([0.0, -1.0, 0.0])])
     safety._gradient = lambda eta: next(dirs)
@@ -58,6 +58,9 @@ def test_back_off_is_renewed_while_still_inside_the_margin():
     safety.check(back + 0.1, eta, 0.0, 0.0, events)  # still in contact after it: renewed
     assert safety.back_until == back + 0.1 + back
     assert np.allclose(safety.override(back + 0.2, eta), [0, -m.vehicle.transit_speed_mps, 0, 0])
-    safety.check(2.0 * back + 0.2, eta, 0.0, 0.0, events)  # clear: the follower takes over
-    assert safety.override(2.0 * back + 0.2, eta) is None and not safety.in_contact
+    # clear of the structure but inside the margin after it: the follower takes over
+    safety.check(2.0 * back + 0.2, eta, 0.0, 0.0, events)
+    assert safety.in_contact and safety.override(2.0 * back + 0.2, eta) is None
+    safety.check(2.0 * back + 0.3, eta, 0.0, 0.0, events)  # outside the margin: episode over
+    assert not safety.in_contact
     assert [k for k, _ in events] == ["near_miss", "collision"] and safety.collisions == 1
