@@ -42,6 +42,12 @@ the cliff region's cells lie wholly more than ``edge_on_level_m`` below (above) 
 that is the followed surface itself, entering the cliff region because the vehicle is closer
 to it than the region's half-height H/2 + m (on the top of an object whose d̂ reads long at
 its edge, under a ceiling), while a wall or a step's face ahead spans the vehicle's level.
+It is refused too when the cliff fit recedes from the followed surface's side more gently
+than ``lost_slope_deg`` from the horizontal (a > tan(lost_slope) ahead of the bottom: the
+surface descends ahead; a < −tan(lost_slope) ahead of the ceiling: it rises ahead): that is
+the followed profile going on downhill (uphill), with the beam cone's returns above the
+ramp reaching the vehicle's level, and nothing the vehicle can run into (measured on the
+pool's 45° south ramp, seed 24 of 30: 20 bottom/cliff hand-overs in 27 s, 0.9 m off δv).
 
 Ceiling turn: when ``ceiling`` becomes the selected behaviour the vehicle stops and turns
 180° (``turn180``), then follows the ceiling forward; when the ceiling is no longer selected
@@ -139,7 +145,7 @@ def select_behaviour(
             ahead is not None
             and ahead.detected
             and float(ahead.d) < ahead_m
-            and not _own_profile_edge_on(current, ahead, edge_on_level_m)
+            and not _own_profile_edge_on(current, ahead, edge_on_level_m, max_slope)
         ):
             return nxt
         if cands.get(current, math.inf) < ahead_m:
@@ -175,16 +181,22 @@ def _span_end_z(cliff: EstimateLike) -> float:
     return (float(cliff.d) - float(cliff.b)) / a
 
 
-def _own_profile_edge_on(current: str, ahead: EstimateLike, level_m: float) -> bool:
-    """True when the cliff fit ahead of ``bottom``/``ceiling`` is the followed profile itself,
-    seen edge-on: the vehicle is closer to it than the cliff region's half-height, so the
+def _own_profile_edge_on(
+    current: str, ahead: EstimateLike, level_m: float, max_slope: float = math.inf
+) -> bool:
+    """True when the cliff fit ahead of ``bottom``/``ceiling`` is the followed profile itself:
+    seen edge-on (the vehicle is closer to it than the cliff region's half-height, so the
     followed surface enters the cliff region, its cells lying wholly more than ``level_m`` [m]
-    below (bottom) or above (ceiling) the vehicle (:func:`_span_end_z`). A wall or a step's
-    face ahead spans the vehicle's level."""
+    below (bottom) or above (ceiling) the vehicle, :func:`_span_end_z`; a wall or a step's
+    face ahead spans the vehicle's level), or receding ahead more gently than ``max_slope``
+    allows a cliff (x = a·z + b with a > max_slope below a bottom follower, a < −max_slope
+    above a ceiling follower: the surface goes on downhill or uphill)."""
     if current not in ("bottom", "ceiling"):
         return False
-    z_near = _span_end_z(ahead)
-    return (z_near if current == "bottom" else -z_near) > level_m
+    side = 1.0 if current == "bottom" else -1.0
+    if side * float(ahead.a) > max_slope:
+        return True
+    return side * _span_end_z(ahead) > level_m
 
 
 class VerticalFollower:

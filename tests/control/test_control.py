@@ -229,6 +229,25 @@ def test_multiplexer_refuses_the_followed_profile_seen_edge_on():
     assert select_behaviour(ceil, {}, "nearest", edge_on_level_m=0.7, **kw) == "cliff"
 
 
+def test_multiplexer_refuses_the_followed_profile_receding_ahead():
+    # the pool's south ramp descending ahead of the bottom follower: the beam cone puts cells
+    # above the ramp up to the vehicle's level (span end z 0.3 m below); the fit recedes
+    # below at 56° from the vertical (a = 1.5 > tan 50° = 1.19): the ramp going on downhill
+    kw = {"current": "bottom", "ahead_m": 3.0, "max_slope": math.tan(math.radians(50.0))}
+    down = {"bottom": Est(d=3.0), "cliff": Est(d=1.8, a=1.5, b=1.35)}
+    assert select_behaviour(down, {}, "nearest", edge_on_level_m=0.7, **kw) == "bottom"
+    # the same fit rising ahead (a < 0: a cliff's foot mixed with the floor) is handed over,
+    # whatever its slope, as is a wall leaning away below less than 50° from the vertical
+    up = {"bottom": Est(d=3.0), "cliff": Est(d=1.8, a=-1.5, b=2.25)}
+    assert select_behaviour(up, {}, "nearest", edge_on_level_m=0.7, **kw) == "cliff"
+    lean = {"bottom": Est(d=3.0), "cliff": Est(d=1.8, a=1.1, b=1.47)}
+    assert select_behaviour(lean, {}, "nearest", edge_on_level_m=0.7, **kw) == "cliff"
+    # mirrored under a ceiling: a fit rising ahead (a < −tan 50°) is the ceiling going on
+    kw["current"] = "ceiling"
+    rise = {"ceiling": Est(d=1.5), "cliff": Est(d=1.3, a=-1.5, b=0.85)}
+    assert select_behaviour(rise, {}, "nearest", edge_on_level_m=0.7, **kw) == "ceiling"
+
+
 def test_ceiling_lip_rise_then_cliff_then_top():
     v = _vert(turn_rate_degps=90.0, lip_clear_m=0.5, lip_backoff_mps=0.15)
     psi, dt, t, depth = 0.0, 0.1, 0.0, 14.0
