@@ -138,7 +138,18 @@ def plot_distance_slope(log: MissionLog, cfg: FigureConfig) -> Figure:
     ax2.set_xlabel("time [s]")
     ax2.grid(alpha=0.3)
     name = log.meta.get("name", "mission")
-    fig.suptitle(f"{name}: profile following")
+    title = f"{name}: profile following"
+    seen = np.isfinite(np.asarray(log.true_distance_m, dtype=float)) | np.isfinite(
+        np.asarray(log.distance_estimate_m, dtype=float)
+    )
+    if seen.any() and t.size > 1:
+        # a long dive or transit before the first profile (a launch far from the structure)
+        # would squeeze the following into a corner of the time axis
+        t0, t1 = float(t[seen][0]), float(t[-1])
+        if t0 - float(t[0]) > 0.2 * (t1 - float(t[0])):
+            ax1.set_xlim(t0 - 0.03 * (t1 - t0), t1 + 0.01 * (t1 - t0))
+            title += f" (from t = {t0:.0f} s: the dive before it is not shown)"
+    fig.suptitle(title)
     return fig
 
 

@@ -158,3 +158,26 @@ def test_transect_report_has_the_side_view(repo, tmp_path, circle_mcap):
     res = CliRunner().invoke(app, ["report", str(circle_mcap), "-o", str(tmp_path / "c"), "-q"])
     assert res.exit_code == 0 and not (tmp_path / "c" / "side_view.png").exists()
     assert (tmp_path / "c" / "top_view.png").is_file()
+
+
+def test_distance_plot_leaves_out_a_long_dive():
+    """A launch far from the structure (Medes: 2571 s of dive before the first profile) would
+    squeeze the following into a corner: the time axis starts just before the first
+    profile, and the title says so. A short lead-in (the circle's 20 s) is kept."""
+    from auvcover.report.plots import plot_distance_slope
+    from auvcover.report.synthetic import circle_log
+
+    kw = dict(radius_m=10.0, offset_m=5.0, depth_m=20.0, speed_mps=0.3, dt_s=0.5, noise_m=0.2)
+    long = circle_log(laps=0.5, rng=np.random.default_rng(1), transit_s=600.0, **kw)
+    # the transit has no profile: no distances before t = 600 s
+    lead = np.asarray(long.t) < 600.0
+    long.true_distance_m[lead] = np.nan
+    long.distance_estimate_m[lead] = np.nan
+    fig = plot_distance_slope(long, FigureConfig())
+    lo, hi = fig.axes[0].get_xlim()
+    end = float(long.t[-1])
+    assert lo == pytest.approx(600.0 - 0.03 * (end - 600.0)) and hi > end
+    assert "from t = 600 s" in fig.get_suptitle()
+    short = circle_log(laps=1.1, rng=np.random.default_rng(1), transit_s=20.0, **kw)
+    fig = plot_distance_slope(short, FigureConfig())
+    assert fig.axes[0].get_xlim()[0] <= 0.0 and "from t" not in fig.get_suptitle()
