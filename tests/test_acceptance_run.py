@@ -159,10 +159,13 @@ def _check_pool_two_laps(m, path, seed=None):
     assert dist.min(axis=1).max() < 1.2, dist.min(axis=1)
 
 
-@pytest.mark.parametrize("seed", range(3))
+@pytest.mark.parametrize("seed", [0, 1, 2, 24])
 def test_pool_vertical_along_the_v_bottom(repo, tmp_path, seed):
     """Paper §7.3 (Fig. 22), on missions/pool_vertical.yaml as shipped: δv = 2 m along the
-    pool's V bottom, down the south ramp, over the 5 m flat, up the north ramp."""
+    pool's V bottom, down the south ramp, over the 5 m flat, up the north ramp.
+
+    Seed 24 is the one of 0-29 where, before the receding-cliff rule of the multiplexer,
+    cone returns above the south ramp were handed over to as a cliff 20 times (max 1.06 m)."""
     _check_pool_vertical(load_mission(repo / "missions" / "pool_vertical.yaml"), tmp_path, seed)
 
 
