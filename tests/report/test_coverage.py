@@ -196,3 +196,9 @@ def test_overhead_survey_over_an_island(circle):
             "overhead_survey"
         ]
     )
+    # the terminal and the HTML page print it under the headline table
+    from auvcover.report.html import render_html, report_notes
+
+    assert report_notes(doc) == [f"overhead survey: {over['note']}"]
+    page = render_html(doc, {}, {})
+    assert '<p class="note">overhead survey: the structure rises to 2.0 m' in page
