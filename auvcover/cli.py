@@ -130,7 +130,8 @@ def plan_cmd(
         None,
         "--seabed-clearance-m",
         help="A path should stay this far from the seabed under and beside it [m] "
-        "(default 1.0: the hull's half height plus the safety margin); 0: no check.",
+        "(default 1.25: the hull's half height, the safety margin and 0.25 m for the "
+        "follower's tracking); 0: no check.",
     ),
     max_seabed_fraction: float | None = typer.Option(
         None,

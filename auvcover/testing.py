@@ -65,7 +65,8 @@ def cirs_tank_mission(
 
     planned = plan_file(
         str(obj_path),
-        PlanParams(offset_m=1.5, levels_m=(4.0,)),
+        # the tank's safety margin is 0.25 m (missions/pool.yaml): 0.5 + 0.25 + 0.25 of tracking
+        PlanParams(offset_m=1.5, levels_m=(4.0,), seabed_clearance_m=1.0),
         os.path.join(out_dir, "cirs.yaml"),
         name="cirs",
         z_is_depth=True,

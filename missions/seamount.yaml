@@ -179,7 +179,7 @@ plan:
     simplify_fraction: 0.005
     side_probe_m: 0.02
     report_uncovered_fraction: 0.1
-    seabed_clearance_m: 1.0
+    seabed_clearance_m: 1.25
     max_seabed_fraction: 0.05
   delta_lambda_m: 5.774
   levels_m: [33.0, 31.0]

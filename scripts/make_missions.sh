@@ -4,7 +4,9 @@
 # seamount: the paper's l'Amarrador plan (Ω = 5 m, α = 60°, loops 5 m and 3 m below the
 #   28 m summit: 33 and 31 m).
 # pool: the CIRS pool at 4 m depth, Ω = δh = 1.5 m, sonar range cut to 10 m (16 × 8 m pool),
-#   set up for an indoor tank with --set (see below).
+#   seabed clearance 1.0 m (the hull's half height 0.5 m + the tank's 0.25 m safety margin +
+#   0.25 m of tracking: the 5 m floor is 1 m below the level), set up for an indoor tank with
+#   --set (see below).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 AUVCOVER="${AUVCOVER:-auvcover}"
@@ -16,6 +18,7 @@ sed -i '1i # l'"'"'Amarrador-like seamount, the paper'"'"'s two loops (Omega 5 m
 # each --set value carries its reason, written as a YAML comment.
 "$AUVCOVER" plan bathymetry/pool.obj -o missions/pool.yaml --name pool --file-frame ned \
   --offset-m 1.5 --aperture-deg 60 --levels-m 4 --sonar-max-range-m 10 --quiet \
+  --seabed-clearance-m 1.0 \
   --set "navigation.gps_max_depth_m=0.0 # indoor tank: no GPS; the estimate starts at the launch pose" \
   --set "current.north_mps=0.0 # indoor tank: no current" \
   --set "current.east_mps=0.0 # indoor tank: no current" \

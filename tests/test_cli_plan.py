@@ -27,6 +27,7 @@ def _args_for(mission: Path) -> list[str]:
     p = m.plan.params
     args = [m.world_path(), "--offset-m", str(p.offset_m), "--file-frame", m.world.file_frame]
     args += ["--levels-m", ",".join(str(v) for v in m.plan.levels_m)]
+    args += ["--seabed-clearance-m", str(p.seabed_clearance_m)]  # the tank's is 1.0 m
     return args
 
 
@@ -192,6 +193,8 @@ def test_console_script_json_stdout_only(tmp_path):
             "1.5",
             "--levels-m",
             "4",
+            "--seabed-clearance-m",  # the tank's safety margin (missions/pool.yaml)
+            "1.0",
             "-o",
             str(tmp_path / "p.yaml"),
             "--json",
@@ -240,7 +243,7 @@ def test_set_sonar_range_is_checked_against_the_planned_offset(tmp_path):
     not at Ω = 5 m (9 m)."""
     out = tmp_path / "m.yaml"
     pool = ["plan", str(REPO / "bathymetry" / "pool.obj"), "--file-frame", "ned"]
-    pool += ["--levels-m", "4", "--offset-m", "1.5", "-o", str(out)]
+    pool += ["--levels-m", "4", "--offset-m", "1.5", "--seabed-clearance-m", "1.0", "-o", str(out)]
     res = CliRunner().invoke(app, [*pool, "--set", "sonar.max_range_m=8"])
     assert res.exit_code == 0, res.output
     assert load_mission(out).sonar.max_range_m == 8.0
@@ -289,5 +292,5 @@ def test_seabed_options_validated_and_their_help_matches_the_defaults():
     assert res.exit_code == 2 and "--seabed-clearance-m" in res.output
     text = " ".join(CliRunner().invoke(app, ["plan", "--help"]).output.split())
     d = PlanParams()
-    assert f"(default {d.seabed_clearance_m:.1f}: the hull's half height" in text
+    assert f"(default {d.seabed_clearance_m:g}: the hull's half height" in text
     assert f"(default {d.max_seabed_fraction:g}; 0: any part)" in text

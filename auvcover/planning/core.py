@@ -99,6 +99,7 @@ def plan(bathy: Bathymetry, params: PlanParams) -> CoveragePlan:
     )
 
     per_level = []
+    seabed_drops = 0
     for depth in levels:
         sec = slicer.section(float(depth))
         pieces = offset_paths(sec.solid, sec.domain, omega, params.arc_segments, path_tol)
@@ -120,6 +121,7 @@ def plan(bathy: Bathymetry, params: PlanParams) -> CoveragePlan:
                 "of its length"
             )
             if frac > params.max_seabed_fraction:
+                seabed_drops += 1
                 dropped.append(
                     f"{what}: the seabed Ω beyond the contour is that shallow (a gentle slope); "
                     "lower Ω or choose other levels"
@@ -149,6 +151,15 @@ def plan(bathy: Bathymetry, params: PlanParams) -> CoveragePlan:
         n_closed = sum(e.closed for e in sec.edges)
         per_level.append((float(depth), sec, keep, service, (n_closed, len(sec.edges) - n_closed)))
     if not per_level:
+        if seabed_drops:
+            raise PlanningError(
+                f"no followable loop at any level with Ω = {omega:g} m: {seabed_drops} "
+                f"path(s) run within {params.seabed_clearance_m:g} m of the seabed over more "
+                f"than {100 * params.max_seabed_fraction:g}% of their length",
+                where="--seabed-clearance-m",
+                hint="choose other levels, or lower it: the hull's half height + "
+                "vehicle.safety_margin_m + 0.25 m of tracking, 1.0 for a tank with a 0.25 m margin",
+            )
         raise PlanningError(
             f"no followable loop at any level with Ω = {omega:g} m",
             where="--offset-m",

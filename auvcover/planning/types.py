@@ -47,9 +47,12 @@ class PlanParams:
     report_uncovered_fraction : an edge is reported as partly unreachable when more than this
         fraction of it is out of reach of every path (narrow passages).
     seabed_clearance_m : a loop's path at its level depth should stay this far from the
-        prior below and beside it (the hull's half height plus the safety margin) [m]; the
-        horizontal follower keeps Ω from the wall, not from the seabed beyond it; 0 turns the
-        check off.
+        prior below and beside it [m]: the hull's half height (0.5 m) plus the safety margin
+        (0.5 m) plus 0.25 m for the follower's tracking in depth and distance (at 1.0 m, loops
+        that grazed the margin were kept and flown with near misses: Medes at Ω = 10 m, the
+        islet loop at 5.99 m, 4; the seamount at Ω = 3 m, the loop 1.7 m under the summit, 26
+        and a collision); the horizontal follower keeps Ω from the wall, not from the seabed
+        beyond it; 0 turns the check off.
     max_seabed_fraction : a path closer than ``seabed_clearance_m`` to the prior over more
         than this fraction of its length is dropped (the level lies on the seabed there);
         less is reported as a warning.
@@ -76,7 +79,7 @@ class PlanParams:
     simplify_fraction: float = 0.005
     side_probe_m: float = 0.02
     report_uncovered_fraction: float = 0.1
-    seabed_clearance_m: float = 1.0
+    seabed_clearance_m: float = 1.25
     max_seabed_fraction: float = 0.05
 
 

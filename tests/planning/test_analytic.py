@@ -135,7 +135,7 @@ def test_small_basin_collapses_and_is_reported():
 def test_path_on_a_gentle_slope_too_close_to_the_seabed_is_dropped(slope, levels, kept):
     """Ω is kept horizontally from the contour; on a gentle flank the prior stays close under
     the path: at Ω = 2 m on a 0.4 slope the flank is 0.74 m from it (the seabed under it
-    0.8 m deeper), within the 1 m seabed clearance: dropped. On a 3.0 slope it is 1.9 m
+    0.8 m deeper), within the 1.25 m seabed clearance: dropped. On a 3.0 slope it is 1.9 m
     away (and the seabed 6 m deeper): kept."""
     b = grid(lambda N, E: np.minimum(20.0 + slope * np.hypot(N, E), 40.0), half_m=25.0, cell_m=0.25)
     params = PlanParams(levels_m=levels, offset_m=2.0)
@@ -143,12 +143,15 @@ def test_path_on_a_gentle_slope_too_close_to_the_seabed_is_dropped(slope, levels
         p = plan(b, params)
         assert len(p.loops) == 2 and p.dropped == () and p.warnings == ()
         return
-    with pytest.raises(PlanningError, match="no followable loop"):
+    with pytest.raises(PlanningError, match="no followable loop") as err:
         plan(b, params)
+    # the error names the check that dropped every path, and the option to change
+    assert err.value.where == "--seabed-clearance-m"
+    assert "2 path(s) run within 1.25 m of the seabed over more than 5%" in str(err.value)
     p = plan(b, PlanParams(levels_m=levels, offset_m=2.0, max_seabed_fraction=1.0))
     assert len(p.loops) == 2  # reported instead when the fraction allowed is 100 %
     assert len(p.warnings) == 2
-    assert all("within 1 m of the seabed over 100% of its length" in w for w in p.warnings)
+    assert all("within 1.25 m of the seabed over 100% of its length" in w for w in p.warnings)
 
 
 def _flank(slope_deg: float, cell_m: float = 0.25):

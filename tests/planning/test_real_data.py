@@ -14,7 +14,8 @@ from .helpers import signed_area_ne
 
 def test_cirs_pool_at_4m_one_clockwise_loop(cirs_tank_obj):
     b = load(cirs_tank_obj, file_frame="ned")
-    p = plan(b, PlanParams(levels_m=(4.0,), offset_m=1.5))
+    # the 5 m floor is 1 m under the level: the tank's seabed clearance (its margin 0.25 m)
+    p = plan(b, PlanParams(levels_m=(4.0,), offset_m=1.5, seabed_clearance_m=1.0))
     assert len(p.loops) == 1
     lp = p.loops[0]
     lo, hi = lp.contour.min(axis=0), lp.contour.max(axis=0)
