@@ -37,7 +37,12 @@ Rules, in the order they are checked each step:
    tolerance (on a real coast the circle, laid out round a point δh ahead, can swing the
    hull into a rock beside the corner: measured 1.5 m from it on the Medes islands).
    After ``recovery_max_sector_deg`` the
-   follower reports the profile as lost (:attr:`HorizontalFollower.lost`).
+   follower reports the profile as lost (:attr:`HorizontalFollower.lost`). **(choice)** A
+   recovery that starts again before the circle could have swept its minimum sector since
+   the last one ended (``recovery_min_sector_deg`` · δh / Vy) goes on with the sweep of the
+   last one: the front detection flickered at the same corner. Swept from zero, the minimum
+   sector outlasted the next face's frontal view (the pier, seed 14: 113° of circling, then a
+   turn 1.9 m from the face).
 3. **Follow** (``follow``): with e_hf = δh − d̂ and the front slope ``a`` of the fit
    ``x = a·y + b`` (body frame, y to starboard), surge ``u = PI(−e_hf)`` (too far → forward),
    yaw rate ``r = PI(−atan a)`` (a > 0: the wall recedes to starboard, its normal points to
@@ -114,6 +119,7 @@ class HorizontalFollower:
         self._turn_target = 0.0
         self._v_cmd = 0.0
         self._rec_swept = 0.0
+        self._rec_end_t = -math.inf
         self._last_psi = 0.0
         self._forget_side()
         self.e_hf = float("nan")
@@ -233,6 +239,7 @@ class HorizontalFollower:
                 self.mode = FOLLOW
                 self.surge_pi.reset()
                 self.yaw_pi.reset()
+                self._rec_end_t = t
                 self.events.append(
                     ("recovery_end", {"sector_deg": round(math.degrees(self._rec_swept), 1)})
                 )
@@ -256,10 +263,16 @@ class HorizontalFollower:
         if not self.frontal(front):
             self.mode = RECOVERY
             self._forget_side()
-            self._rec_swept = 0.0
+            # re-entered before the circle could sweep its minimum sector again: the same
+            # corner, whose front detection flickered; the sweep goes on from where it was
+            resume = t - self._rec_end_t < self._rec_min * self.offset_m / self.cfg.sway_speed_mps
+            if not resume:
+                self._rec_swept = 0.0
             self._last_psi = psi
-            reason = "not_frontal" if front.detected else "undetected"
-            self.events.append(("recovery_start", {"reason": reason}))
+            detail = {"reason": "not_frontal" if front.detected else "undetected"}
+            if resume:  # the same recovery: counted once (recovery_start), resumed here
+                detail["swept_deg"] = round(math.degrees(self._rec_swept), 1)
+            self.events.append(("recovery_resume" if resume else "recovery_start", detail))
             return self._circle()
         u, r, ok = self.regulate(front, dt)
         self._v_cmd = self.cfg.sway_speed_mps if ok else 0.0

@@ -14,7 +14,8 @@ __all__ = ["Event", "RegionTrack", "MissionLog"]
 
 @dataclass(frozen=True)
 class Event:
-    """A discrete event: ``kind`` in turn90, recovery_start, recovery_end, loop_start,
+    """A discrete event: ``kind`` in turn90, recovery_start, recovery_resume (the same
+    recovery, its front detection having flickered), recovery_end, loop_start,
     loop_complete, loop_timeout, transit_start, near_miss, collision, behaviour, state,
     ceiling_turn, abort, mission_complete."""
 

@@ -7,7 +7,7 @@ import functools
 import math
 
 from auvcover.control.config import HorizontalConfig
-from auvcover.control.horizontal import FOLLOW, TURN90, HorizontalFollower
+from auvcover.control.horizontal import FOLLOW, RECOVERY, TURN90, HorizontalFollower
 from auvcover.testing import estimate
 
 # estimates at the pool's δh 1.5 m
@@ -103,3 +103,29 @@ def test_a_side_wall_seen_while_turning_is_not_remembered():
     for k in range(3, 100):
         f.step(Est(d=1.5), NONE, 0.5 * math.pi, 0.1, 0.1 * k)
     assert f.mode == FOLLOW and sum(e[0] == "turn90" for e in f.events) == 1
+
+
+def test_a_recovery_re_entered_at_once_goes_on_with_its_sweep():
+    # the pier, seed 14: the front detection flickers at a convex corner; a recovery swept
+    # from zero again outlasted the next face's frontal view (113°, then a turn at 1.9 m)
+    cfg = HorizontalConfig(offset_m=3.0, sway_speed_mps=0.3, recovery_min_sector_deg=30.0)
+    f = HorizontalFollower(cfg)
+    psi, t = 0.0, 0.0
+    f.step(NONE, NONE, psi, 0.1, t)
+    assert f.mode == RECOVERY
+    while f.mode == RECOVERY:  # circle at −Vy/δh = −0.1 rad/s until 30° and frontal
+        t = round(t + 0.1, 1)
+        psi -= 0.01
+        f.step(Est(d=3.0), NONE, psi, 0.1, t)
+    assert f.mode == FOLLOW and f.events[-1][0] == "recovery_end"
+    # lost again 0.6 s later, well within the 5.2 s a 30° sweep takes at δh 3 m, 0.3 m/s
+    f.step(NONE, NONE, psi, 0.1, t + 0.6)
+    kind, detail = f.events[-1]
+    assert f.mode == RECOVERY and kind == "recovery_resume" and detail["swept_deg"] >= 30.0
+    f.step(Est(d=3.0), NONE, psi - 0.01, 0.1, t + 0.7)  # frontal at once: it ends
+    assert f.mode == FOLLOW
+    # lost 6 s after it ended: a new recovery, swept from zero
+    f.step(NONE, NONE, psi, 0.1, t + 6.8)
+    assert f.events[-1][0] == "recovery_start"
+    f.step(Est(d=3.0), NONE, psi - 0.01, 0.1, t + 6.9)
+    assert f.mode == RECOVERY
