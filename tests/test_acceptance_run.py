@@ -44,6 +44,23 @@ def test_seamount_true_distance_bounds(seamount_runs):
         assert res.max_true_error_m <= 1.5, res
 
 
+def test_seamount_planned_on_an_inaccurate_prior(repo, tmp_path):
+    """The paper's premise: the prior is inaccurate and profile following corrects it. The
+    seamount planned on a prior shifted 2 m south and 3 m east (``--set world.prior.*``),
+    flown in the true world: same loops, same bounds (RMS 0.196 m, max 1.27 m measured)."""
+    planned = plan_file(
+        str(repo / "bathymetry" / "seamount.xyz"),
+        PlanParams(offset_m=5.0, levels_m=(33.0, 31.0)),
+        tmp_path / "m.yaml",
+        overrides=["world.prior.offset_n_m=-2.0", "world.prior.offset_e_m=3.0"],
+    )
+    m = load_mission(planned.mission_path)
+    assert np.hypot(*(np.asarray(m.plan.loops[0].start) - [29.386, 31.92])) > 3.5  # moved
+    res = run(m, Recorder(tmp_path / "p.mcap"))
+    assert res.completed_loops == 2 and res.collisions == 0, res
+    assert res.max_true_error_m < 1.5 and res.rms_true_error_m < 0.25, res
+
+
 def test_pier_recovery_at_each_convex_corner(repo, tmp_path):
     m = load_mission(repo / "missions" / "pier.yaml")
     res = run(m, Recorder(tmp_path / "pier.mcap"))

@@ -294,3 +294,32 @@ def test_seabed_options_validated_and_their_help_matches_the_defaults():
     d = PlanParams()
     assert f"(default {d.seabed_clearance_m:g}: the hull's half height" in text
     assert f"(default {d.max_seabed_fraction:g}; 0: any part)" in text
+
+
+def test_set_prior_plans_on_the_inaccurate_prior_that_run_flies_against(tmp_path):
+    """``--set world.prior.*``: the plan is made on the degraded prior (paper: the prior is
+    inaccurate), the file stays the true world, and ``run`` rebuilds that same prior."""
+    import numpy as np
+
+    from auvcover.planning.export import planning_prior
+    from auvcover.sim.runner import component_rngs
+    from auvcover.sim.world import load_world
+
+    base = ["plan", str(REPO / "bathymetry" / "seamount.xyz"), "--levels-m", "33", "-q"]
+    true_yaml, off_yaml = tmp_path / "t.yaml", tmp_path / "o.yaml"
+    assert CliRunner().invoke(app, [*base, "-o", str(true_yaml)]).exit_code == 0
+    shifted = ["--set", "world.prior.offset_e_m=3.0", "--set", "world.prior.offset_n_m=-2.0"]
+    res = CliRunner().invoke(app, [*base, "-o", str(off_yaml), *shifted])
+    assert res.exit_code == 0, res.output
+    t, o = load_mission(true_yaml), load_mission(off_yaml)
+    assert o.world.source == t.world.source  # the file is still the true world
+    ct, co = np.asarray(t.plan.loops[0].contour), np.asarray(o.plan.loops[0].contour)
+    assert len(ct) == len(co) and np.allclose(co - ct, [-2.0, 3.0], atol=1e-9)
+    # a noisy prior: the one planned on is the one the run builds (the world generator)
+    from auvcover.mission.schema import apply_overrides
+
+    noisy = apply_overrides(o, ["world.prior.noise_m=0.3", "seed=5"])[0]
+    world = load_world(noisy.world, noisy.base_dir, component_rngs(5)["world"])
+    planned = planning_prior(world.truth, noisy)
+    assert np.array_equal(planned.depth, world.prior.depth)
+    assert np.nanstd(planned.depth - world.truth.depth) == pytest.approx(0.3, rel=0.05)

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from ..bathymetry.core import Bathymetry
 from ..control.config import ControlConfig
 from ..fileio import atomic_path, atomic_write_text, check_output_path
 from ..mapping.config import MappingConfig
@@ -26,7 +27,7 @@ from ..mission.schema import (
     dump_mission,
     sonar_range_needed,
 )
-from ..sim.config import SonarConfig, VehicleConfig, WorldConfig
+from ..sim.config import PriorConfig, SonarConfig, VehicleConfig, WorldConfig
 from .core import cone_bias_warnings, plan
 from .geojson import plan_to_geojson
 from .io import plan_yaml_text
@@ -38,6 +39,7 @@ __all__ = [
     "build_mission",
     "mission_text",
     "plan_summary",
+    "planning_prior",
     "relative_source",
 ]
 
@@ -152,6 +154,20 @@ def plan_summary(cplan: CoveragePlan, mission_path: str | None = None) -> dict[s
     }
 
 
+def planning_prior(truth: Bathymetry, mission: Mission) -> Bathymetry:
+    """The bathymetry to plan on: the file itself, or, when the mission's ``world.prior``
+    (``--set world.prior.*``) makes the prior differ from the truth, the degraded prior that
+    ``run`` builds from the same file with the world generator of the mission's seed. The
+    plan is made on the inaccurate prior and flown in the truth, as in the paper; the file
+    stays the mission's true world."""
+    if mission.world.prior == PriorConfig():
+        return truth
+    from ..bathymetry import degrade
+    from ..sim.runner import component_rngs
+
+    return degrade(truth, mission.world.prior, component_rngs(mission.seed)["world"])
+
+
 def plan_file(
     source: str,
     params: PlanParams,
@@ -177,9 +193,10 @@ def plan_file(
     mission_path = check_output_path(output, "--output")
     plot_path = check_output_path(plot, "--plot") if plot else None
     geojson_path = check_output_path(geojson, "--geojson") if geojson else None
+    base = Mission()
     if overrides:  # fail on a bad --set before the (possibly long) planning
-        apply_overrides(Mission(), overrides, check_range=False)
-    bathy = load(source, z_is_depth=z_is_depth, file_frame=file_frame)
+        base = apply_overrides(Mission(), overrides, check_range=False)[0]
+    bathy = planning_prior(load(source, z_is_depth=z_is_depth, file_frame=file_frame), base)
     cplan = plan(bathy, params)
     stem = Path(source).stem if not source.startswith("builtin:") else source.split(":", 1)[1]
     mission = build_mission(
