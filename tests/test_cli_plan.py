@@ -323,3 +323,26 @@ def test_set_prior_plans_on_the_inaccurate_prior_that_run_flies_against(tmp_path
     planned = planning_prior(world.truth, noisy)
     assert np.array_equal(planned.depth, world.prior.depth)
     assert np.nanstd(planned.depth - world.truth.depth) == pytest.approx(0.3, rel=0.05)
+
+
+def test_run_records_the_prior_beside_the_truth(tmp_path):
+    """Issue 3: both prior and truth are recorded. A mission whose world.prior differs from
+    the truth logs the prior on /world/prior, beside /world/mesh; an exact prior adds none."""
+    import numpy as np
+
+    from auvcover.mission.schema import apply_overrides
+    from auvcover.recording import Recorder
+    from auvcover.recording import registry as reg
+    from auvcover.report.world import embedded_world_mesh
+    from auvcover.sim.runner import run
+
+    m = load_mission(REPO / "missions" / "seamount.yaml")
+    run(m, Recorder(tmp_path / "exact.mcap"), duration_s=1.0)
+    assert embedded_world_mesh(tmp_path / "exact.mcap", reg.WORLD_PRIOR) is None
+    shifted = apply_overrides(m, ["world.prior.offset_e_m=3.0", "world.prior.offset_d_m=1.0"])[0]
+    run(shifted, Recorder(tmp_path / "prior.mcap"), duration_s=1.0)
+    truth = embedded_world_mesh(tmp_path / "prior.mcap")
+    prior = embedded_world_mesh(tmp_path / "prior.mcap", reg.WORLD_PRIOR)
+    assert truth is not None and prior is not None
+    # the prior is the truth shifted 3 m east and 1 m down (both meshed from the same grid)
+    assert np.allclose(prior.bounds - truth.bounds, [[0.0, 3.0, 1.0], [0.0, 3.0, 1.0]], atol=1e-4)

@@ -25,6 +25,7 @@ __all__ = [
     "SONAR",
     "MAP",
     "WORLD_MESH",
+    "WORLD_PRIOR",
     "PLAN",
     "ERRORS",
     "STATE",
@@ -44,6 +45,8 @@ TF = "/tf"
 SONAR = "/sonar/beams"
 MAP = "/map/occupied"
 WORLD_MESH = "/world/mesh"
+#: the degraded prior the plan was made on, when the mission's world.prior differs from the truth
+WORLD_PRIOR = "/world/prior"
 PLAN = "/plan"
 ERRORS = "/errors"
 STATE = "/state"
@@ -170,6 +173,7 @@ CHANNELS: dict[str, ChannelSpec] = {
     SONAR: _proto(SONAR, fm.LaserScan),
     MAP: _proto(MAP, fm.PointCloud),
     WORLD_MESH: _proto(WORLD_MESH, fm.SceneUpdate),
+    WORLD_PRIOR: _proto(WORLD_PRIOR, fm.SceneUpdate),
     PLAN: _proto(PLAN, fm.SceneUpdate),
     ERRORS: _json(ERRORS, "auvcover.Errors"),
     STATE: _json(STATE, "auvcover.State"),

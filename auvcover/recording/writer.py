@@ -174,18 +174,31 @@ class Recorder:
 
     def world_mesh(self, mesh: Any, glb: bytes | None = None) -> None:
         """The true world as a SceneUpdate with the mesh embedded as glTF binary (frame world)."""
+        self._mesh_update(
+            reg.WORLD_MESH, "world", mesh, glb, fm.Color(r=0.6, g=0.55, b=0.45, a=1.0)
+        )
+
+    def prior_mesh(self, mesh: Any) -> None:
+        """The degraded prior the plan was made on, like :meth:`world_mesh` (translucent blue)."""
+        self._mesh_update(
+            reg.WORLD_PRIOR, "prior", mesh, None, fm.Color(r=0.3, g=0.5, b=0.9, a=0.4)
+        )
+
+    def _mesh_update(
+        self, topic: str, ident: str, mesh: Any, glb: bytes | None, color: fm.Color
+    ) -> None:
         if glb is None:
             glb = mesh.export(file_type="glb")
         model = fm.ModelPrimitive(
             pose=fm.Pose(position=_ZERO, orientation=_IDENTITY),
             scale=fm.Vector3(x=1.0, y=1.0, z=1.0),
-            color=fm.Color(r=0.6, g=0.55, b=0.45, a=1.0),
+            color=color,
             override_color=True,
             media_type="model/gltf-binary",
             data=bytes(glb),
         )
-        ent = fm.SceneEntity(timestamp=_ts(0.0), frame_id="world", id="world", models=[model])
-        self._write(reg.CHANNELS[reg.WORLD_MESH], 0.0, fm.SceneUpdate(entities=[ent]).encode())
+        ent = fm.SceneEntity(timestamp=_ts(0.0), frame_id="world", id=ident, models=[model])
+        self._write(reg.CHANNELS[topic], 0.0, fm.SceneUpdate(entities=[ent]).encode())
 
     def plan(self, polylines: list[tuple[str, np.ndarray]]) -> None:
         """The plan as a SceneUpdate of line strips; ``polylines`` are (id, (k, 3) NED) pairs."""

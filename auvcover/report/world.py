@@ -35,12 +35,15 @@ def mesh_from_glb(data: bytes) -> trimesh.Trimesh:
     return loaded
 
 
-def embedded_world_mesh(path: str | os.PathLike[str]) -> trimesh.Trimesh | None:
-    """The world mesh recorded in the log, or None if the log has none."""
+def embedded_world_mesh(
+    path: str | os.PathLike[str], topic: str | None = None
+) -> trimesh.Trimesh | None:
+    """The world mesh recorded in the log (``topic``: ``/world/prior`` for the degraded prior
+    the plan was made on), or None if the log has none."""
     from ..recording import iter_log_messages
     from ..recording import registry as reg
 
-    for _topic, _ns, msg in iter_log_messages(path, [reg.WORLD_MESH]):
+    for _topic, _ns, msg in iter_log_messages(path, [topic or reg.WORLD_MESH]):
         for ent in getattr(msg, "entities", []):
             for model in getattr(ent, "models", []):
                 if model.data:

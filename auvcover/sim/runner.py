@@ -56,6 +56,7 @@ from ..mission.executor import Executor, make_executor
 from ..mission.schema import Mission, mission_to_mapping
 from ..planning.io import plan_to_mapping
 from ..recording.writer import Recorder
+from .config import PriorConfig
 from .navigation import Navigation
 from .sonar import Sonar
 from .vehicle import Vehicle, VehicleState
@@ -357,6 +358,10 @@ def _run(
             }
         )
         recorder.world_mesh(world.mesh)
+        if mission.world.prior != PriorConfig():
+            # the inaccurate prior the plan was made on (plan --set world.prior.*), beside
+            # the truth: both are in the log
+            recorder.prior_mesh(world.prior_mesh())
         recorder.plan(_plan_polylines(mission))
 
     estimates: dict[str, Any] = {}

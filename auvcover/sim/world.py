@@ -117,6 +117,13 @@ class World:
         prior = Bathymetry(source="mesh", origin=np.zeros(3), mesh=mesh)
         return cls(mesh, prior, cfg)
 
+    def prior_mesh(self) -> trimesh.Trimesh:
+        """The prior as a triangle mesh (a grid prior meshed like the true world), to record."""
+        from .. import bathymetry
+
+        p = self.prior
+        return p.mesh if p.mesh is not None else bathymetry.surface_mesh(_land_filled(p))
+
     # ------------------------------------------------------------------ ray casting
     def cast(self, origins: np.ndarray, dirs: np.ndarray, max_range: float) -> np.ndarray:
         """First-hit range of a batch of rays (one Embree call).
