@@ -182,7 +182,7 @@ def _span_end_z(cliff: EstimateLike) -> float:
 
 
 def _own_profile_edge_on(
-    current: str, ahead: EstimateLike, level_m: float, max_slope: float = math.inf
+    current: str, ahead: EstimateLike, level_m: float, max_slope: float
 ) -> bool:
     """True when the cliff fit ahead of ``bottom``/``ceiling`` is the followed profile itself:
     seen edge-on (the vehicle is closer to it than the cliff region's half-height, so the

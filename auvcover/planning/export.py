@@ -27,7 +27,7 @@ from ..mission.schema import (
     dump_mission,
     sonar_range_needed,
 )
-from ..sim.config import PriorConfig, SonarConfig, VehicleConfig, WorldConfig
+from ..sim.config import SonarConfig, VehicleConfig, WorldConfig
 from .core import cone_bias_warnings, plan
 from .geojson import plan_to_geojson
 from .io import plan_yaml_text
@@ -160,7 +160,7 @@ def planning_prior(truth: Bathymetry, mission: Mission) -> Bathymetry:
     ``run`` builds from the same file with the world generator of the mission's seed. The
     plan is made on the inaccurate prior and flown in the truth, as in the paper; the file
     stays the mission's true world."""
-    if mission.world.prior == PriorConfig():
+    if mission.world.prior.exact:
         return truth
     from ..bathymetry import degrade
     from ..sim.runner import component_rngs

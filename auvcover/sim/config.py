@@ -27,6 +27,11 @@ class PriorConfig:
     offset_d_m: float = field(0.0, doc="prior shifted down by this much")
     noise_m: float = field(0.0, doc="std of Gaussian depth noise added to the prior", ge=0.0)
 
+    @property
+    def exact(self) -> bool:
+        """The prior is the truth itself (no degradation asked)."""
+        return self == PriorConfig()
+
 
 @dataclass(frozen=True)
 class WorldConfig:

@@ -56,7 +56,6 @@ from ..mission.executor import Executor, make_executor
 from ..mission.schema import Mission, mission_to_mapping
 from ..planning.io import plan_to_mapping
 from ..recording.writer import Recorder
-from .config import PriorConfig
 from .navigation import Navigation
 from .sonar import Sonar
 from .vehicle import Vehicle, VehicleState
@@ -222,13 +221,13 @@ class _Safety:
                     events.append(("collision", detail))
                 self.back_dir = self._gradient(eta)
                 self.back_until = t + self.back_off_s
-            else:
-                if c <= 0.0 and not self.episode_collided:
+            elif c <= 0.0:
+                if not self.episode_collided:
                     # the same episode got worse: it is a collision after all (counted once)
                     self.collisions += 1
                     self.episode_collided = True
                     events.append(("collision", {"clearance_m": round(c, 3)}))
-                if c <= 0.0 and t >= self.back_until:
+                if t >= self.back_until:
                     # still in contact after backing off: back off again, or the follower
                     # drives on into the structure and the hull passes through it (inside
                     # the margin but clear, the follower takes over as before)
@@ -358,7 +357,7 @@ def _run(
             }
         )
         recorder.world_mesh(world.mesh)
-        if mission.world.prior != PriorConfig():
+        if not mission.world.prior.exact:
             # the inaccurate prior the plan was made on (plan --set world.prior.*), beside
             # the truth: both are in the log
             recorder.prior_mesh(world.prior_mesh())

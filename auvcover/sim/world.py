@@ -119,10 +119,7 @@ class World:
 
     def prior_mesh(self) -> trimesh.Trimesh:
         """The prior as a triangle mesh (a grid prior meshed like the true world), to record."""
-        from .. import bathymetry
-
-        p = self.prior
-        return p.mesh if p.mesh is not None else bathymetry.surface_mesh(_land_filled(p))
+        return world_mesh_of(self.prior)
 
     # ------------------------------------------------------------------ ray casting
     def cast(self, origins: np.ndarray, dirs: np.ndarray, max_range: float) -> np.ndarray:
@@ -304,6 +301,14 @@ def _land_filled(b: Bathymetry) -> Bathymetry:
     )
 
 
+def world_mesh_of(b: Bathymetry) -> trimesh.Trimesh:
+    """``b`` as the simulator's triangle mesh: a mesh as it is, a grid's surface with its
+    no-data cells as land (:func:`_land_filled`)."""
+    from .. import bathymetry
+
+    return b.mesh if b.mesh is not None else bathymetry.surface_mesh(_land_filled(b))
+
+
 def load_world(cfg: WorldConfig, base_dir: Path, rng: np.random.Generator) -> World:
     """Build the true world and its degraded prior from the mission's ``world:`` section.
 
@@ -331,7 +336,7 @@ def load_world(cfg: WorldConfig, base_dir: Path, rng: np.random.Generator) -> Wo
         if not path.is_absolute():
             path = Path(base_dir) / path
         truth = bathymetry.load(path, z_is_depth=cfg.z_is_depth, file_frame=cfg.file_frame)
-    mesh = truth.mesh if truth.mesh is not None else bathymetry.surface_mesh(_land_filled(truth))
+    mesh = world_mesh_of(truth)
     prior = bathymetry.degrade(truth, cfg.prior, rng)
     log.info("world %s: %d faces", src, len(mesh.faces))
     return World(mesh, prior, cfg, truth=truth)
