@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import functools
 import json
+import os
 import sys
+import traceback
 from collections.abc import Callable
 from typing import Any
 
@@ -17,7 +19,7 @@ from rich.console import Console
 from rich.markup import escape
 
 from . import __version__
-from .errors import AuvcoverError
+from .errors import EXIT_INTERNAL, AuvcoverError
 
 app = typer.Typer(
     name="auvcover",
@@ -38,17 +40,107 @@ def _version(value: bool) -> None:
         raise typer.Exit()
 
 
+#: ``AUVCOVER_DEBUG=1`` (or ``--debug``) shows the traceback of an internal error
+DEBUG_ENV = "AUVCOVER_DEBUG"
+
+
+def _debug_enabled() -> bool:
+    return os.environ.get(DEBUG_ENV, "").strip().lower() not in ("", "0", "false", "no")
+
+
+def _set_debug(value: bool) -> None:
+    if value:
+        os.environ[DEBUG_ENV] = "1"
+
+
 @app.callback()
 def main(
     version: bool = typer.Option(
         False, "--version", callback=_version, is_eager=True, help="Show the version and exit."
     ),
+    debug: bool = typer.Option(
+        False,
+        "--debug",
+        callback=_set_debug,
+        is_eager=True,
+        help=f"Show the full traceback of an internal error (also {DEBUG_ENV}=1); "
+        "accepted after the command too.",
+    ),
 ) -> None:
     """Coverage planning and profile following for close-proximity AUV inspection."""
 
 
+def _terminate(signum: int, frame: Any) -> None:
+    # SIGTERM (CI runners, containers, Dask) stops a command exactly like Ctrl-C: the run
+    # closes its log as a valid MCAP and the command exits 130
+    raise KeyboardInterrupt
+
+
+def entry() -> None:
+    """Console-script entry point.
+
+    ``--debug`` is accepted anywhere before ``--``; SIGTERM is handled like SIGINT.
+    """
+    import signal
+
+    signal.signal(signal.SIGTERM, _terminate)
+    argv = sys.argv[1:]
+    end = argv.index("--") if "--" in argv else len(argv)
+    if "--debug" in argv[:end]:
+        argv = [a for i, a in enumerate(argv) if not (i < end and a == "--debug")]
+        os.environ[DEBUG_ENV] = "1"
+    app(args=argv, prog_name="auvcover")
+
+
+def _where(exc: BaseException) -> str:
+    """``file:line`` of the innermost auvcover frame of ``exc``'s traceback, or ''."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    top = os.path.dirname(here)
+    where = ""
+    for frame in traceback.extract_tb(exc.__traceback__):
+        path = os.path.abspath(frame.filename)
+        if path.startswith(here + os.sep):
+            where = f"{os.path.relpath(path, top)}:{frame.lineno}"
+    return where
+
+
+def internal_error_line(stage: str, exc: BaseException) -> str:
+    """The one line an unexpected exception becomes (without the ``error:`` prefix)."""
+    message = " ".join(str(exc).split()) or "(no message)"
+    if len(message) > 300:
+        message = message[:297] + "..."
+    where = _where(exc)
+    at = f" at {where}" if where else ""
+    return (
+        f"internal error in {stage}{at}: {type(exc).__name__}: {message} "
+        f"(a bug in auvcover, not in your input; rerun with --debug for the traceback)"
+    )
+
+
+def _is_cli_exit(exc: BaseException) -> bool:
+    """Whether ``exc`` is typer's/click's own exit, abort or usage error (not a bug).
+
+    typer 0.29 vendors click as ``typer._click``; older releases raise click's classes.
+    """
+    if isinstance(exc, (typer.Exit, typer.Abort)):
+        return True
+    return any(
+        c.__name__ in ("Exit", "Abort", "ClickException")
+        and c.__module__.split(".")[0] in ("click", "typer")
+        for c in type(exc).__mro__
+    )
+
+
 def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
-    """Turn library errors into one line on stderr and their exit code."""
+    """Turn every exception into one line on stderr and its exit code.
+
+    Library errors (:class:`AuvcoverError`) exit with their own code; Ctrl-C and SIGTERM
+    with 130; anything else is a bug: one line naming the command and the innermost
+    auvcover frame, exit :data:`~auvcover.errors.EXIT_INTERNAL` (70), and the traceback
+    only with ``--debug`` / ``AUVCOVER_DEBUG=1``. Outputs are written atomically, so a
+    failed command leaves no partial output.
+    """
+    stage = fn.__name__.removesuffix("_cmd").replace("_", "-")
 
     @functools.wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
@@ -62,6 +154,17 @@ def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
         except KeyboardInterrupt:
             console.print("[bold red]interrupted[/]")
             raise typer.Exit(130) from None
+        except Exception as exc:  # noqa: BLE001 - the one place a bug becomes one line
+            if _is_cli_exit(exc):
+                raise
+            if _debug_enabled():
+                console.print_exception()
+            console.print(
+                f"[bold red]error:[/] {escape(internal_error_line(stage, exc))}",
+                highlight=False,
+                soft_wrap=True,
+            )
+            raise typer.Exit(EXIT_INTERNAL) from None
 
     return wrapper
 
@@ -262,6 +365,14 @@ def plan_cmd(
         console.print(f"[yellow]warning:[/] {escape(msg)}", highlight=False)
 
 
+def _run_verdict(res: Any) -> str:
+    """One phrase for a run's outcome; contact with the structure comes first."""
+    contact = f"{res.collisions} collision(s) with the structure" if res.collisions else ""
+    if res.aborted:
+        return f"aborted: {res.reason}" + (f"; {contact}" if contact else "")
+    return f"completed with contact: {contact}" if contact else "completed"
+
+
 @app.command("run")
 @handle_errors
 def run_cmd(
@@ -293,13 +404,14 @@ def run_cmd(
 ) -> None:
     """Fly a mission in the simulator and record everything to an MCAP log (Foxglove-ready).
 
-    Exit codes: 0 the mission completed (all loops), 3 it was aborted (timeout, loops not
-    completed, --duration-s reached), 2 bad input. Ctrl-C still leaves a valid log.
+    Exit codes: 0 the mission completed (all loops) without contact, 4 it completed but the
+    hull touched the structure, 3 it was aborted (timeout, loops not completed, --duration-s
+    reached), 2 bad input. Ctrl-C and SIGTERM still leave a valid log.
     """
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
     from rich.table import Table
 
-    from .errors import EXIT_ABORTED, MissionError
+    from .errors import EXIT_ABORTED, EXIT_CONTACT, MissionError
     from .fileio import check_output_path
     from .mission.schema import apply_overrides, load_mission
     from .recording import Recorder
@@ -372,14 +484,19 @@ def run_cmd(
                 "90° turns / recoveries / ceiling turns",
                 f"{res.turn90} / {res.recoveries} / {res.ceiling_turns}",
             ),
-            ("result", "completed" if not res.aborted else f"aborted: {res.reason}"),
+            ("result", _run_verdict(res)),
             ("log", f"{res.log} ({res.log_bytes / 1e6:.1f} MB)"),
         ]
         for label, value in rows:
             table.add_row(label, value)
+        if res.collisions:
+            # a touched structure is the first thing a pilot must read, not a table row
+            console.print(f"[bold red]{escape(_run_verdict(res))}[/]", highlight=False)
         console.print(table)
     if res.aborted:
         raise typer.Exit(EXIT_ABORTED)
+    if res.collisions:
+        raise typer.Exit(EXIT_CONTACT)
 
 
 @app.command("report")

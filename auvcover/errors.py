@@ -12,6 +12,8 @@ __all__ = [
     "EXIT_ABORTED",
     "EXIT_BAD_INPUT",
     "EXIT_GATE_FAILED",
+    "EXIT_CONTACT",
+    "EXIT_INTERNAL",
     "AuvcoverError",
     "BathymetryError",
     "PlanningError",
@@ -30,6 +32,11 @@ EXIT_GATE_FAILED = 1
 EXIT_BAD_INPUT = 2
 #: the mission ran but was aborted (timeout, collision abort, loops not completed)
 EXIT_ABORTED = 3
+#: the mission completed its loops but the hull touched the structure at least once
+EXIT_CONTACT = 4
+#: an unexpected internal error (a bug): one line, ``--debug`` shows the traceback
+#: (70 is ``EX_SOFTWARE`` of BSD's sysexits.h)
+EXIT_INTERNAL = 70
 
 
 class AuvcoverError(Exception):

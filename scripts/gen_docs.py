@@ -15,7 +15,14 @@ import typer
 
 from auvcover.cli import app
 from auvcover.config import describe
-from auvcover.errors import EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_GATE_FAILED, EXIT_OK
+from auvcover.errors import (
+    EXIT_ABORTED,
+    EXIT_BAD_INPUT,
+    EXIT_CONTACT,
+    EXIT_GATE_FAILED,
+    EXIT_INTERNAL,
+    EXIT_OK,
+)
 from auvcover.mission.schema import SCHEMA, SECTIONS
 from auvcover.report.config import ReportConfig
 
@@ -75,15 +82,19 @@ def cli_reference() -> str:
     out = [
         _HEADER,
         "# Command-line reference\n\n",
-        "`auvcover [--version] COMMAND [ARGS]`. Human-readable output (tables, progress) goes "
-        "to stderr; `--json` prints one JSON document to stdout and nothing else there. "
-        "Errors caused by input are one line on stderr, never a traceback.\n\n",
+        "`auvcover [--version] [--debug] COMMAND [ARGS]`. Human-readable output (tables, "
+        "progress) goes to stderr; `--json` prints one JSON document to stdout and nothing "
+        "else there. Errors caused by input are one line on stderr, never a traceback; so is "
+        "an internal error (a bug), whose traceback `--debug` (anywhere on the line) or "
+        "`AUVCOVER_DEBUG=1` shows. SIGTERM stops a command like Ctrl-C.\n\n",
         "## Exit codes\n\n| code | meaning |\n|---|---|\n",
         f"| {EXIT_OK} | success |\n",
         f"| {EXIT_GATE_FAILED} | `report --fail-if`: a gate holds (each failing gate is named) |\n",
         f"| {EXIT_BAD_INPUT} | bad input: a file, flag, YAML key or gate expression to fix (the message says which) |\n",
         f"| {EXIT_ABORTED} | `run`: the mission ran but was aborted (timeout, loops not completed) |\n",
-        "| 130 | interrupted (Ctrl-C); outputs written so far stay valid |\n",
+        f"| {EXIT_CONTACT} | `run`: the loops were completed but the hull touched the structure (see the collisions in the summary) |\n",
+        f"| {EXIT_INTERNAL} | internal error (a bug in auvcover): one line naming the command and the code location; rerun with `--debug` for the traceback and report it. No output is written (a run's flown part stays in `LOG.part`) |\n",
+        "| 130 | interrupted (Ctrl-C or SIGTERM); outputs written so far stay valid |\n",
     ]
     for name, cmd in group.commands.items():
         out.append(f"\n## `auvcover {name}`\n\n")

@@ -17,12 +17,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import manifold3d
 import numpy as np
 import shapely
 from scipy.spatial import cKDTree
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
+from shapely.geometry.polygon import orient
 
 from .slicing import Edge, polyline_length
 
@@ -59,12 +59,18 @@ def _line_pieces(geom: BaseGeometry) -> list[np.ndarray]:
     return out
 
 
-def _rings(solid: BaseGeometry) -> list[np.ndarray]:
-    """Exterior and interior rings of ``solid``'s polygons, (k, 2) each, without repeats."""
+def _rings(solid: BaseGeometry, oriented: bool = False) -> list[np.ndarray]:
+    """Exterior and interior rings of ``solid``'s polygons, (k, 2) each, without repeats.
+
+    With ``oriented``, exteriors run counter-clockwise and holes clockwise in (north, east)
+    axes, i.e. the solid is on each ring's left.
+    """
     rings = []
     for p in getattr(solid, "geoms", [solid]):
         if p.geom_type != "Polygon" or p.is_empty:
             continue
+        if oriented:
+            p = orient(p, sign=1.0)
         rings.append(np.asarray(p.exterior.coords)[:-1, :2])
         rings.extend(np.asarray(h.coords)[:-1, :2] for h in p.interiors)
     return rings
@@ -86,10 +92,13 @@ def offset_paths(
 ) -> list[PathPiece]:
     """Paths at ``offset_m`` from ``solid`` in the water, clipped to ``domain``.
 
-    The offset is manifold3d's ``CrossSection.offset`` (Clipper2, round joins), about twice
-    as fast as a shapely buffer of a many-part rock. Its rings keep the grown rock on their
-    mathematical left in (north, east) coordinates, which is the right of a track on a map;
-    they are reversed so the rock is on the vehicle's left.
+    The offset is a GEOS buffer (shapely, round joins). manifold3d's ``CrossSection.offset``
+    was used before: its Clipper2 changed its arc steps between manifold3d 3.5 and 4.0 (loop
+    lengths moved by up to 0.45 m at Ω = 10 m), while GEOS gives the same paths whatever
+    manifold3d is installed, and was as fast on the shared Medes grid (docs/design.md).
+    The grown rock's rings are oriented with the rock on their mathematical left in
+    (north, east) coordinates, which is the right of a track on a map; they are reversed so
+    the rock is on the vehicle's left.
 
     Parameters
     ----------
@@ -102,16 +111,13 @@ def offset_paths(
     -------
     pieces : oriented paths (rock on the left).
     """
-    rings = _rings(solid)
-    if not rings:
+    if solid.is_empty:
         return []
-    grown = manifold3d.CrossSection(rings, manifold3d.FillRule.EvenOdd).offset(
-        offset_m, manifold3d.JoinType.Round, circular_segments=4 * arc_segments
-    )
+    grown = shapely.buffer(solid, offset_m, quad_segs=arc_segments, join_style="round")
     (n0, e0, n1, e1) = domain.bounds
     pieces = []
-    for ring in grown.to_polygons():
-        ring = np.asarray(ring, dtype=float)[::-1]
+    for ring in _rings(grown, oriented=True):
+        ring = ring[::-1]
         if len(ring) < 3:
             continue
         closed_ring = np.vstack([ring, ring[:1]])
