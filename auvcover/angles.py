@@ -1,12 +1,35 @@
-"""Angle helpers shared by the simulator and the controllers (SI: radians)."""
+"""Angle and direction helpers shared by the simulator, the controllers and the safety
+filter (SI: radians)."""
 
 from __future__ import annotations
 
 import math
 
-__all__ = ["wrap_angle"]
+import numpy as np
+
+__all__ = ["wrap_angle", "sphere_directions"]
 
 
 def wrap_angle(a: float) -> float:
     """Angle [rad] wrapped to ``[-π, π)``."""
     return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def sphere_directions(n: int) -> np.ndarray:
+    """Near-uniform unit directions on the sphere (Fibonacci lattice).
+
+    Parameters
+    ----------
+    n : int
+        Number of directions.
+
+    Returns
+    -------
+    (n, 3) float
+        Unit vectors.
+    """
+    i = np.arange(n, dtype=float) + 0.5
+    z = 1.0 - 2.0 * i / n
+    rho = np.sqrt(np.maximum(0.0, 1.0 - z * z))
+    phi = i * math.pi * (3.0 - math.sqrt(5.0))
+    return np.stack([rho * np.cos(phi), rho * np.sin(phi), z], axis=1)

@@ -137,6 +137,14 @@ def _check_bounds(value: Any, meta: Mapping[str, Any], where: str) -> None:
             raise MissionError(f"expected a value {word} {bound}{unit}, got {value!r}", where=where)
 
 
+#: keys that existed once, with what replaced them (a clearer error than "unknown key")
+RETIRED_KEYS = {
+    "executor.back_off_s": "the back-off along the true clearance was an oracle and is gone; "
+    "the safety section's filter keeps the hull clear from what the vehicle senses "
+    "(delete this line)",
+}
+
+
 def from_mapping(cls: type[T], data: Any, where: str = "") -> T:
     """Build config dataclass ``cls`` from a YAML mapping, validating every key.
 
@@ -154,6 +162,8 @@ def from_mapping(cls: type[T], data: Any, where: str = "") -> T:
     unknown = sorted(set(data) - set(fields))
     if unknown:
         key = f"{where}.{unknown[0]}" if where else str(unknown[0])
+        if key in RETIRED_KEYS:
+            raise MissionError(f"retired key: {RETIRED_KEYS[key]}", where=key)
         raise MissionError(f"unknown key; expected one of {', '.join(sorted(fields))}", where=key)
     kwargs = {}
     for name, f in fields.items():

@@ -138,7 +138,6 @@ executor:
   surface_depth_m: 0.3
   log_rate_hz: 5.0
   map_cloud_period_s: 1.0
-  back_off_s: 1.0
 transect:
   start_ne_m: [-16.0, 0.0]
   start_depth_m: 17.0

@@ -155,7 +155,6 @@ executor:
   surface_depth_m: 0.3
   log_rate_hz: 5.0
   map_cloud_period_s: 1.0
-  back_off_s: 1.0
 plan:
   params:
     offset_m: 1.5

@@ -20,12 +20,20 @@ import yaml
 
 from ..config import field, from_mapping, to_mapping
 from ..control.config import ControlConfig
+from ..control.safety import SafetyConfig
 from ..errors import MissionError
 from ..estimation.config import EstimationConfig
 from ..mapping.config import MappingConfig
 from ..planning.io import plan_from_mapping, plan_to_mapping
 from ..planning.types import CoveragePlan
-from ..sim.config import CurrentConfig, NavigationConfig, SonarConfig, VehicleConfig, WorldConfig
+from ..sim.config import (
+    AltimeterConfig,
+    CurrentConfig,
+    NavigationConfig,
+    SonarConfig,
+    VehicleConfig,
+    WorldConfig,
+)
 
 __all__ = [
     "SCHEMA",
@@ -107,11 +115,6 @@ class ExecutorConfig:
     map_cloud_period_s: float = field(
         1.0, doc="time between occupied-cell point clouds in the log", gt=0.0
     )
-    back_off_s: float = field(
-        1.0,
-        doc="after a near-miss the vehicle backs away from the structure for this long, at transit speed (1 s at 0.5 m/s restores a 0.5 m margin from just under it without throwing the follower 1.5 m off its offset)",
-        gt=0.0,
-    )
 
 
 @dataclass(frozen=True)
@@ -134,9 +137,11 @@ SECTIONS: dict[str, type] = {
     "current": CurrentConfig,
     "navigation": NavigationConfig,
     "sonar": SonarConfig,
+    "altimeter": AltimeterConfig,
     "mapping": MappingConfig,
     "estimation": EstimationConfig,
     "control": ControlConfig,
+    "safety": SafetyConfig,
     "executor": ExecutorConfig,
     "transect": TransectConfig,
 }
@@ -157,9 +162,11 @@ class Mission:
     current: CurrentConfig = CurrentConfig()
     navigation: NavigationConfig = NavigationConfig()
     sonar: SonarConfig = SonarConfig()
+    altimeter: AltimeterConfig = AltimeterConfig()
     mapping: MappingConfig = MappingConfig()
     estimation: EstimationConfig = EstimationConfig()
     control: ControlConfig = ControlConfig()
+    safety: SafetyConfig = SafetyConfig()
     executor: ExecutorConfig = ExecutorConfig()
     transect: TransectConfig = TransectConfig()
     base_dir: Path = Path(".")

@@ -14,6 +14,7 @@ __all__ = [
     "CurrentConfig",
     "NavigationConfig",
     "SonarConfig",
+    "AltimeterConfig",
 ]
 
 
@@ -161,3 +162,23 @@ class SonarConfig:
             raise MissionError(
                 "min_range_m must be smaller than max_range_m", where=f"{where}.min_range_m"
             )
+
+
+@dataclass(frozen=True)
+class AltimeterConfig:
+    """The DVL's bottom-track beams as a bottom-looking range sensor (RDI Janus layout)."""
+
+    enabled: bool = field(True, doc="the vehicle has the bottom-looking beams")
+    beams: int = field(
+        4, doc="number of beams, evenly spaced in azimuth from 45° off the bow", ge=1
+    )
+    beam_angle_deg: float = field(30.0, doc="beam angle off the vertical", ge=0.0, lt=90.0)
+    rate_hz: float = field(5.0, doc="ping rate", gt=0.0)
+    min_range_m: float = field(0.3, doc="blanking range", ge=0.0)
+    max_range_m: float = field(30.0, doc="bottom-track range", gt=0.0)
+    range_noise_m: float = field(0.02, doc="range noise std", ge=0.0)
+    dropout_prob: float = field(0.05, doc="probability that a beam has no return", ge=0.0, le=1.0)
+    mount_x_m: float = field(0.0, doc="sensor position ahead of the vehicle origin")
+    mount_z_m: float = field(
+        0.5, doc="sensor position below the vehicle origin (the hull's bottom)"
+    )

@@ -49,13 +49,16 @@ from typing import Any
 
 import numpy as np
 
+from ..control.safety import SafetyFilter
 from ..errors import SimulationError
 from ..estimation import ProfileEstimator
 from ..mapping import LocalMap
 from ..mission.executor import Executor, make_executor
 from ..mission.schema import Mission, mission_to_mapping
+from ..online.evidence import EvidenceGatherer
 from ..planning.io import plan_to_mapping
 from ..recording.writer import Recorder
+from .altimeter import Altimeter
 from .navigation import Navigation
 from .sonar import Sonar
 from .vehicle import Vehicle, VehicleState
@@ -68,7 +71,8 @@ log = logging.getLogger(__name__)
 #: progress callback: (sim time [s], expected duration [s], completed loops, planned loops, state)
 Progress = Callable[[float, float, int, int, str], None]
 
-_COMPONENTS = ("world", "vehicle", "navigation", "sonar")
+#: appending keeps the earlier components' streams (SeedSequence children are indexed)
+_COMPONENTS = ("world", "vehicle", "navigation", "sonar", "altimeter")
 #: the sonar fires the beams of several steps at once when nothing needs them earlier
 _SONAR_BATCH_STEPS = 8
 
@@ -153,7 +157,12 @@ def _plan_polylines(mission: Mission) -> list[tuple[str, np.ndarray]]:
 
 
 class _Safety:
-    """True-clearance watch with adaptive scheduling and the back-off manoeuvre."""
+    """True-clearance watch (scoring only) with adaptive scheduling.
+
+    Nothing here acts on the vehicle: it measures the true hull clearance to log near-miss
+    and collision events and the minimum clearance. The vehicle's own safety is the safety
+    filter (:mod:`auvcover.control.safety`), which sees only what the vehicle senses.
+    """
 
     def __init__(self, mission: Mission, world: World):
         v = mission.vehicle
@@ -170,16 +179,12 @@ class _Safety:
         #: worst-case change of the current's speed over a check interval is bounded by its
         #: gust amplitude (both components)
         self.gust = 2.0 * math.sqrt(2.0) * cur.gust_mps
-        self.speed = v.transit_speed_mps
-        self.back_off_s = mission.executor.back_off_s
         self.next_check = 0.0
         self.clearance = math.inf
         self.min_clearance = math.inf
         self.in_contact = False
         #: the current contact episode has already been counted as a collision
         self.episode_collided = False
-        self.back_until = -math.inf
-        self.back_dir = np.zeros(3)
         self.near_misses = 0
         self.collisions = 0
 
@@ -195,7 +200,9 @@ class _Safety:
 
         The next check comes when the clearance could first have reached the margin: the
         hull moves at most ``s(τ) = (|v| + |r|·R + gust)·τ + ½·a_max·τ²`` in τ, so the check
-        is due when ``s(τ)`` equals the slack above the margin.
+        is due when ``s(τ)`` equals the slack above the margin. A contact episode (inside
+        the margin) counts one near miss, and one collision if the hull touched (≤ 0) at any
+        time during it; it ends when the clearance is back above the margin.
         """
         c = self.world.clearance(eta, self.size)
         self.clearance = c
@@ -213,50 +220,14 @@ class _Safety:
                 self.in_contact = True
                 self.episode_collided = False
                 self.near_misses += 1
-                detail = {"clearance_m": round(c, 3)}
-                events.append(("near_miss", detail))
-                if c <= 0.0:
-                    self.collisions += 1
-                    self.episode_collided = True
-                    events.append(("collision", detail))
-                self.back_dir = self._gradient(eta)
-                self.back_until = t + self.back_off_s
-            elif c <= 0.0:
-                if not self.episode_collided:
-                    # the same episode got worse: it is a collision after all (counted once)
-                    self.collisions += 1
-                    self.episode_collided = True
-                    events.append(("collision", {"clearance_m": round(c, 3)}))
-                if t >= self.back_until:
-                    # still in contact after backing off: back off again, or the follower
-                    # drives on into the structure and the hull passes through it (inside
-                    # the margin but clear, the follower takes over as before)
-                    self.back_dir = self._gradient(eta)
-                    self.back_until = t + self.back_off_s
-        elif self.in_contact and t >= self.back_until:
+                events.append(("near_miss", {"clearance_m": round(c, 3)}))
+            if c <= 0.0 and not self.episode_collided:
+                self.collisions += 1
+                self.episode_collided = True
+                events.append(("collision", {"clearance_m": round(c, 3)}))
+        else:
             self.in_contact = False
         return c
-
-    def _gradient(self, eta: np.ndarray) -> np.ndarray:
-        h = 0.25
-        g = np.zeros(3)
-        for i in range(3):
-            ep, em = eta.copy(), eta.copy()
-            ep[i] += h
-            em[i] -= h
-            g[i] = self.world.clearance(ep, self.size) - self.world.clearance(em, self.size)
-        n = float(np.linalg.norm(g))
-        if n < 1e-9:
-            return np.array([-math.cos(eta[3]), -math.sin(eta[3]), 0.0])  # straight back
-        return g / n
-
-    def override(self, t: float, eta: np.ndarray) -> np.ndarray | None:
-        """Body velocity setpoint (4,) while backing off, else None."""
-        if t >= self.back_until:
-            return None
-        vn, ve, vd = self.speed * self.back_dir
-        c, s = math.cos(eta[3]), math.sin(eta[3])
-        return np.array([c * vn + s * ve, -s * vn + c * ve, vd, 0.0])
 
 
 def run(
@@ -336,6 +307,23 @@ def _run(
     offset = mission.offset_m
     estimator = ProfileEstimator(plane, offset, mission.vehicle, mission.estimation)
     safety = _Safety(mission, world)
+    # the vehicle's own safety: evidence from its sensors, its map and the prior it planned on
+    v = mission.vehicle
+    hull = (v.length_m, v.width_m, v.height_m)
+    guard = SafetyFilter(
+        mission.safety,
+        v,
+        follow_sway_mps=mission.control.horizontal.sway_speed_mps,
+        dt=dt,
+    )
+    gatherer = EvidenceGatherer(
+        mission.safety,
+        hull,
+        sonar_half_beam_rad=0.5 * math.radians(mission.sonar.beam_width_deg),
+        prior_mesh=world.prior_mesh() if mission.safety.enabled else None,
+    )
+    altimeter = Altimeter(mission.altimeter, world, rngs["altimeter"])
+    guard_was_active = False
     max_range = mission.sonar.max_range_m
     mount = (mission.sonar.mount_x_m, mission.sonar.mount_z_m)
 
@@ -419,14 +407,26 @@ def _run(
                 estimates = {}
                 ex.reset_map = False
             nu_ref = ex.step(t, dt, est_eta, estimates)
-            back = safety.override(t, true_eta) if safety.in_contact else None
-            if back is not None:
-                nu_ref = back
+            evidence = gatherer.gather(t, est_eta, local_map)
+            nu_ref = guard.filter(t, nu_ref, est_eta, nav.nu, evidence)
+            if guard.active != guard_was_active:
+                guard_was_active = guard.active
+                if guard.active:
+                    events.append(
+                        ("safety", {"reason": guard.reason, "gap_m": round(guard.min_gap_m, 3)})
+                    )
+                else:
+                    events.append(("safety_end", {}))
+            if guard.abort_reason and not ex.finished and ex.state != "aborted":
+                ex.abort(t, guard.abort_reason)
             true0, est0 = true_eta, est_eta
             state1 = vehicle.step(nu_ref, dt, t)
             true_eta = state1.eta
             est_eta = nav.step(state1, vehicle.ground_velocity_f, dt, t + dt)
             sonar_steps.append((t, dt, true0, true_eta, est0, est_eta))
+            if altimeter.due(t + dt):
+                ping = altimeter.ping(t + dt, true_eta)
+                gatherer.observe_altimeter(t + dt, ping.points_body(), est_eta)
             if len(sonar_steps) >= _SONAR_BATCH_STEPS:
                 flush_sonar()
             t1 = t + dt
@@ -468,7 +468,7 @@ def _run(
                             "clearance_m": safety.clearance,
                         },
                         {
-                            "behaviour": ex.behaviour,
+                            "behaviour": "safety" if guard.active else ex.behaviour,
                             "state": ex.state,
                             "loop": ex.loop_index,
                             "lap": ex.lap,

@@ -16,33 +16,15 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
+from ..angles import sphere_directions
 from ..bathymetry.core import Bathymetry
 from ..errors import MissingExtraError, SimulationError
+from ..raycast import MeshRayCaster
 from .config import WorldConfig
 
 __all__ = ["World", "load_world", "sphere_directions"]
 
 log = logging.getLogger(__name__)
-
-
-def sphere_directions(n: int) -> np.ndarray:
-    """Near-uniform unit directions on the sphere (Fibonacci lattice).
-
-    Parameters
-    ----------
-    n : int
-        Number of directions.
-
-    Returns
-    -------
-    (n, 3) float
-        Unit vectors.
-    """
-    i = np.arange(n, dtype=float) + 0.5
-    z = 1.0 - 2.0 * i / n
-    rho = np.sqrt(np.maximum(0.0, 1.0 - z * z))
-    phi = i * math.pi * (3.0 - math.sqrt(5.0))
-    return np.stack([rho * np.cos(phi), rho * np.sin(phi), z], axis=1)
 
 
 class World:
@@ -77,15 +59,9 @@ class World:
         cfg = cfg or WorldConfig()
         if len(mesh.faces) == 0:
             raise SimulationError("the world mesh has no faces", hint="check world.source")
-        try:
-            from embreex import rtcore_scene
-            from embreex.mesh_construction import TriangleMesh
-            from trimesh.ray.ray_pyembree import RayMeshIntersector
-        except ImportError:
-            raise MissingExtraError(
-                "ray casting needs embreex (trimesh would fall back to a ~100x slower intersector)",
-                hint="pip install embreex",
-            ) from None
+        caster = MeshRayCaster(mesh.vertices, mesh.faces)
+        from trimesh.ray.ray_pyembree import RayMeshIntersector
+
         if not isinstance(mesh.ray, RayMeshIntersector):
             raise MissingExtraError(
                 f"trimesh uses {type(mesh.ray).__name__}, not the Embree intersector",
@@ -96,15 +72,10 @@ class World:
         self.truth = truth
         self.cfg = cfg
         # Embree works in float32: shift to the mesh's corner so precision stays ~1e-5 m.
-        self._offset = np.asarray(mesh.bounds[0], dtype=float)
+        self._offset = caster.offset
         #: the shift applied before Embree's float32 (n, e, d) [m], as floats
         self.offset_f = tuple(float(x) for x in self._offset)
-        self._scene = rtcore_scene.EmbreeScene()
-        TriangleMesh(
-            scene=self._scene,
-            vertices=(np.asarray(mesh.vertices, dtype=float) - self._offset).astype(np.float32),
-            indices=np.asarray(mesh.faces, dtype=np.int32),
-        )
+        self._caster = caster
         self._clear_dirs = sphere_directions(cfg.clearance_rays)
         nh = cfg.following_rays
         self._fan_h = np.linspace(-0.5 * math.pi, 0.5 * math.pi, nh)
@@ -191,12 +162,7 @@ class World:
             Range to the first hit [m]; exactly ``float32(max_range)`` when nothing is hit
             within it.
         """
-        return self._scene.run(
-            origins,
-            np.asarray(dirs, dtype=np.float32).reshape(-1, 3),
-            dists=np.full(origins.shape[0], max_range, dtype=np.float32),
-            query="DISTANCE",
-        )
+        return self._caster.cast_tfar(origins, dirs, max_range)
 
     def _local_origins(self, eta: np.ndarray, k: int) -> np.ndarray:
         """(k, 3) float32: the position of ``eta`` shifted by ``-offset``, repeated."""

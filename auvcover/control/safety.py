@@ -1,0 +1,340 @@
+"""The safety filter: the vehicle keeps its hull clear of what it knows is there.
+
+A governor on the velocity setpoint, between the behaviours and the low-level velocity
+controller (paper §6.1's architecture, one module more). It uses only what a real vehicle
+has: its navigation estimate and DVL velocity, its local map, the bottom-looking DVL beams
+and the prior bathymetry the plan was made on. The true world is never read here; the
+simulator only *scores* clearance.
+
+**Evidence.** Obstacle points in the world frame (NED), refreshed every ``update_period_s``:
+
+- the local map's occupied cells within ``lookahead_m`` of the hull. The horizontal sonar's
+  cone is ``beam_width`` tall, so a cell at horizontal range ρ from the sonar may be a return
+  from anywhere ``ρ · tan(beam_width / 2)`` above or below its centre: its vertical distance
+  to the hull is counted from the nearest end of that interval, and its horizontal distance
+  from the cell's near face (half a cell closer than its centre);
+- the returns of the DVL's bottom-looking beams of the last ``altimeter_memory_s``, placed
+  with the navigation pose of their ping (seabed, debris and flanks below the sonar plane);
+- the prior surface: a fan of ``prior_rays`` rays from the hull centre cast against the prior
+  mesh out to ``lookahead_m``.
+
+**Constraint.** For each point, ``c`` is its distance to the hull box (length × width ×
+height, body axes) and ``n`` the unit direction from the box to it. Let ``g = c − keep_out``
+with ``keep_out = vehicle.safety_margin_m + buffer_m`` for sensed points (the buffer covers
+the map's cell size, range noise and the drift of the navigation over the map's memory) and
+``vehicle.safety_margin_m + prior_uncertainty_m`` for the prior. The vehicle, moving toward
+the point at ``s``, can stop within ``s · t_r + s² / (2 a)``, with ``a = brake_fraction ·
+max_accel`` and ``t_r = reaction_s`` plus one control step. So the ground speed toward the point is limited to::
+
+    s_max(g) = a · (sqrt(t_r² + 2 g / a) − t_r)   for g >= 0
+    s_max(g) = g / t_r                              for g < 0 (sensed points: move away)
+
+The prior only limits the approach (``s_max >= 0``): it may be wrong, and backing away from
+where it wrongly puts rock would fight the follower for ever; where the prior is right the
+sensors see the rock too and push back. The commanded velocity plus the estimated water
+current (in the body frame) is the predicted ground velocity; each violated constraint
+removes its excess along ``n`` (a few passes of sequential projection over the tightest
+points), then the DOFs are saturated. Yaw rate is left alone. Along a clean wall at δ the
+sway is perpendicular to ``n`` and the surge's approach is far below ``s_max``: the follower
+is not slowed.
+
+**Current.** The water current is estimated as the DVL's ground velocity minus the water
+velocity the low-level controller's first-order model predicts from the commands, low-passed
+over ``current_window_s``. Where it exceeds the authority the follower needs (the vehicle's
+sway limit minus the follower's sway speed, unless ``max_current_mps`` is set) the filter asks
+the executor to abort: it could not hold its line, and a vehicle swept along a structure is
+the one that touches it.
+
+An intervention (the setpoint changed by more than ``report_mps``) makes the telemetry's
+behaviour ``safety`` and logs a ``safety`` event with its reason (``map``, ``altimeter`` or
+``prior``), the gap and the speeds; ``safety_end`` when it has not acted for ``hold_s``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..config import field
+
+__all__ = ["SafetyConfig", "SafetyFilter", "Evidence", "stop_speed", "SOURCES"]
+
+#: where an obstacle point comes from (``Evidence.source`` indexes this)
+SOURCES = ("map", "altimeter", "prior")
+
+
+@dataclass(frozen=True)
+class SafetyConfig:
+    """The safety filter on the velocity setpoint (mission section ``safety``)."""
+
+    enabled: bool = field(
+        True, doc="filter the setpoint (false: the behaviours alone command the vehicle)"
+    )
+    buffer_m: float = field(
+        0.15,
+        doc="kept beyond vehicle.safety_margin_m from sensed obstacles: map cell size, range "
+        "noise and navigation drift over the map's memory",
+        ge=0.0,
+    )
+    prior_uncertainty_m: float = field(
+        0.1,
+        doc="the prior may put the rock this much too far (its resolution, and the navigation's "
+        "drift against it): the prior's surface is kept vehicle.safety_margin_m + this away",
+        ge=0.0,
+    )
+    reaction_s: float = field(
+        0.5,
+        doc="latency counted before braking begins, besides the velocity loop's time constant",
+        ge=0.0,
+    )
+    brake_fraction: float = field(
+        0.6,
+        doc="fraction of vehicle.max_accel_mps2 counted on for braking (the rest answers gusts)",
+        gt=0.0,
+        le=1.0,
+    )
+    lookahead_m: float = field(
+        4.0,
+        doc="obstacle evidence farther than this from the hull is not considered (at least the "
+        "stopping distance at full surge)",
+        gt=0.0,
+    )
+    update_period_s: float = field(
+        0.3, doc="time between refreshes of the obstacle evidence", gt=0.0
+    )
+    prior_rays: int = field(96, doc="rays of the fan cast against the prior mesh", ge=6)
+    altimeter_memory_s: float = field(
+        8.0, doc="returns of the bottom-looking beams are remembered this long", ge=0.0
+    )
+    current_window_s: float = field(
+        30.0, doc="time constant of the water current's estimate", gt=0.0
+    )
+    max_current_mps: float = field(
+        0.0,
+        doc="abort when the estimated current exceeds this (0: the vehicle's sway limit minus "
+        "the follower's sway speed, the authority left to hold the line)",
+        ge=0.0,
+    )
+    report_mps: float = field(
+        0.03, doc="a setpoint change larger than this is an intervention (logged)", gt=0.0
+    )
+    hold_s: float = field(
+        2.0, doc="an intervention ends (safety_end) after this long without acting", ge=0.0
+    )
+
+
+@dataclass(frozen=True)
+class Evidence:
+    """Obstacle points, world frame.
+
+    points : (k, 3) float, NED [m].
+    source : (k,) int, index into ("map", "altimeter", "prior").
+    z_slack : (k,) float [m], vertical uncertainty (the sonar cone's half height there).
+    inflate : (k,) float [m], how much closer than the point the surface may be.
+    """
+
+    points: np.ndarray
+    source: np.ndarray
+    z_slack: np.ndarray
+    inflate: np.ndarray
+
+    @staticmethod
+    def empty() -> Evidence:
+        z = np.zeros(0)
+        return Evidence(np.zeros((0, 3)), np.zeros(0, dtype=int), z, z)
+
+
+def stop_speed(gap_m: np.ndarray, accel_mps2: float, reaction_s: float) -> np.ndarray:
+    """Largest approach speed [m/s] from which the vehicle stops within ``gap_m``.
+
+    ``s · t_r + s² / (2 a) = g`` solved for ``s`` where ``g >= 0``; ``g / t_r`` (a retreat)
+    where ``g < 0``.
+    """
+    g = np.asarray(gap_m, dtype=float)
+    a, tr = float(accel_mps2), max(float(reaction_s), 1e-3)
+    pos = a * (np.sqrt(tr * tr + 2.0 * np.maximum(g, 0.0) / a) - tr)
+    return np.where(g >= 0.0, pos, g / tr)
+
+
+def _rotation(psi: float) -> np.ndarray:
+    c, s = math.cos(psi), math.sin(psi)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+class SafetyFilter:
+    """Sensor- and prior-based governor of the velocity setpoint.
+
+    Parameters
+    ----------
+    cfg : SafetyConfig
+    vehicle : the vehicle's description (hull, limits, time constants, safety margin):
+        ``length_m``, ``width_m``, ``height_m``, ``max_*``, ``*_tau_s``, ``safety_margin_m``,
+        ``transit_speed_mps``.
+    follow_sway_mps : the horizontal follower's sway speed [m/s] (for the current authority).
+    dt : control step [s].
+
+    The obstacle evidence is gathered by the on-line pipeline
+    (:class:`auvcover.online.evidence.EvidenceGatherer`) and passed to :meth:`filter`; this
+    class never reads a map or a mesh.
+    """
+
+    def __init__(
+        self,
+        cfg: SafetyConfig,
+        vehicle: Any,
+        *,
+        follow_sway_mps: float,
+        dt: float,
+    ) -> None:
+        self.cfg = cfg
+        v = vehicle
+        self.half = 0.5 * np.array([v.length_m, v.width_m, v.height_m])
+        self.margin = float(v.safety_margin_m)
+        self.limits = np.array([v.max_surge_mps, v.max_sway_mps, v.max_heave_mps], dtype=float)
+        taus = (v.surge_tau_s, v.sway_tau_s, v.heave_tau_s)
+        self.reaction = cfg.reaction_s + dt
+        self._lead = max(taus) / max(cfg.reaction_s, dt)
+        self.accel = cfg.brake_fraction * v.max_accel_mps2
+        self.retreat_mps = float(v.transit_speed_mps)
+        # the low-level velocity loop's model (first order + acceleration limits), to tell
+        # the water current from the vehicle's own motion in the DVL's ground velocity
+        self._decay = np.exp(-dt / np.array(taus))
+        self._amax_dt = v.max_accel_mps2 * dt
+        self._nu_model = np.zeros(3)
+        self._last_cmd = np.zeros(3)
+        self.current_ned = np.zeros(3)
+        self._alpha = 1.0 - math.exp(-dt / cfg.current_window_s)
+        self.max_current = cfg.max_current_mps or max(v.max_sway_mps - follow_sway_mps, 0.0)
+        self.dt = dt
+        self.evidence = Evidence.empty()
+        self._contact = np.zeros((0, 3))
+        # state, for the log
+        self.active = False
+        self.reason = ""
+        self.min_gap_m = math.inf
+        self._last_act = -math.inf
+        self.abort_reason = ""
+        self._abort_sent = False
+
+    # ------------------------------------------------------------------ the filter
+    def _update_current(self, nu_dvl: np.ndarray, psi_hat: float) -> None:
+        # the model is advanced by the setpoint the vehicle was given last step, which is
+        # what the DVL's latest ground velocity answers
+        ref = np.clip(self._last_cmd, -self.limits, self.limits)
+        cur = self._nu_model
+        target = ref + (cur - ref) * self._decay
+        self._nu_model = cur + np.clip(target - cur, -self._amax_dt, self._amax_dt)
+        meas = _rotation(psi_hat) @ (np.asarray(nu_dvl[:3], dtype=float) - self._nu_model)
+        meas[2] = 0.0  # the current is horizontal
+        self.current_ned += self._alpha * (meas - self.current_ned)
+
+    def constraints(
+        self, eta_hat: np.ndarray, ev: Evidence
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Gap beyond the keep-out, unit normals (body frame), limits and sources.
+
+        Returns
+        -------
+        gap : (k,) float [m]; normal : (k, 3) float; s_max : (k,) float [m/s]; source : (k,) int.
+        """
+        if not len(ev.points):
+            z = np.zeros(0)
+            return z, np.zeros((0, 3)), z, np.zeros(0, dtype=int)
+        rot = _rotation(float(eta_hat[3]))
+        body = (ev.points - np.asarray(eta_hat[:3], dtype=float)) @ rot
+        a = np.abs(body)
+        d = np.maximum(a - self.half, 0.0)
+        d[:, 2] = np.maximum(a[:, 2] - ev.z_slack - self.half[2], 0.0)
+        c = np.linalg.norm(d, axis=1)
+        outside = c > 1e-9
+        normal = np.zeros_like(body)
+        normal[outside] = np.sign(body[outside]) * d[outside] / c[outside, None]
+        inside = ~outside
+        if inside.any():
+            # within the hull box (an obstacle point inside it): away from the centre,
+            # penetration depth as a negative distance
+            r = np.linalg.norm(body[inside], axis=1)
+            normal[inside] = body[inside] / np.maximum(r, 1e-9)[:, None]
+            c[inside] = -np.min(self.half - a[inside], axis=1)
+        c = c - ev.inflate
+        prior = ev.source == 2
+        keep_out = np.where(
+            prior, self.margin + self.cfg.prior_uncertainty_m, self.margin + self.cfg.buffer_m
+        )
+        gap = c - keep_out
+        s_max = stop_speed(gap, self.accel, self.reaction)
+        s_max = np.maximum(s_max, -self.retreat_mps)
+        s_max[prior] = np.maximum(s_max[prior], 0.0)
+        # the hull point nearest each obstacle point (where a yaw rate moves the hull at it)
+        self._contact = np.clip(body, -self.half, self.half)
+        return gap, normal, s_max, ev.source
+
+    def filter(
+        self,
+        t: float,
+        nu_ref: np.ndarray,
+        eta_hat: np.ndarray,
+        nu_dvl: np.ndarray,
+        evidence: Evidence,
+    ) -> np.ndarray:
+        """The safe setpoint for ``nu_ref`` (4,) = u, v, w [m/s], r [rad/s] (body frame).
+
+        ``eta_hat`` is the navigation estimate, ``nu_dvl`` its body-frame ground velocity
+        (DVL), ``evidence`` the obstacle points known now. Also updates :attr:`active`,
+        :attr:`reason`, :attr:`min_gap_m` and :attr:`abort_reason`.
+        """
+        cfg = self.cfg
+        self._update_current(nu_dvl, float(eta_hat[3]))
+        if not self._abort_sent and self.max_current > 0.0:
+            speed = float(np.hypot(self.current_ned[0], self.current_ned[1]))
+            if speed > self.max_current and t > cfg.current_window_s:
+                self.abort_reason = (
+                    f"current {speed:.2f} m/s exceeds the sway authority left to hold the line "
+                    f"({self.max_current:.2f} m/s: safety.max_current_mps)"
+                )
+                self._abort_sent = True
+        if not cfg.enabled:
+            self._last_cmd = np.asarray(nu_ref[:3], dtype=float)
+            return nu_ref
+        self.evidence = evidence
+        gap, normal, s_max, source = self.constraints(eta_hat, evidence)
+        out = np.asarray(nu_ref, dtype=float).copy()
+        self.min_gap_m = float(gap.min()) if len(gap) else math.inf
+        acted_by = -1
+        if len(gap):
+            rot = _rotation(float(eta_hat[3]))
+            cur_body = rot.T @ self.current_ned
+            v = out[:3].copy()
+            # the velocity loop lags the setpoint by its time constant: lead it, so that the
+            # ground speed itself (measured by the DVL) converges onto s_max within
+            # reaction_s instead of overshooting it by the lag
+            s_now = normal @ np.asarray(nu_dvl[:3], dtype=float)
+            limit = s_max + self._lead * (s_max - s_now)
+            # the commanded yaw rate swings the hull's corners: ω × q at the contact point
+            r = float(out[3])
+            q = self._contact
+            limit -= r * (normal[:, 1] * q[:, 0] - normal[:, 0] * q[:, 1])
+            # the tightest constraints first; a few passes settle corners (two walls)
+            order = np.argsort(limit)[:32]
+            n_k, s_k = normal[order], limit[order]
+            for _ in range(3):
+                excess = (n_k @ (v + cur_body)) - s_k
+                j = int(np.argmax(excess))
+                if excess[j] <= 1e-6:
+                    break
+                v -= excess[j] * n_k[j]
+                if acted_by < 0:
+                    acted_by = int(source[order][j])
+            v = np.clip(v, -self.limits, self.limits)
+            if float(np.max(np.abs(v - out[:3]))) > cfg.report_mps:
+                out[:3] = v
+                self._last_act = t
+                self.reason = SOURCES[acted_by] if acted_by >= 0 else self.reason
+            else:
+                out[:3] = v
+        self.active = t - self._last_act <= cfg.hold_s
+        self._last_cmd = out[:3].copy()
+        return out

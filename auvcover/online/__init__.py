@@ -1,0 +1,1 @@
+"""The on-line pipeline: what runs on the vehicle, above the simulator."""

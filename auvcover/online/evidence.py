@@ -1,0 +1,145 @@
+"""Obstacle evidence for the safety filter, from what the vehicle has on board.
+
+The on-line pipeline's stage between mapping and the safety filter
+(:mod:`auvcover.control.safety` explains how the points are used):
+
+- the local map's occupied cells near the hull, with the sonar cone's vertical spread;
+- the returns of the DVL's bottom-looking beams of the last ``altimeter_memory_s``;
+- the prior mesh (the bathymetry the plan was made on), by a fan of rays from the hull.
+
+Points are kept in the world frame (NED) at the navigation estimate and refreshed every
+``safety.update_period_s``; between refreshes the filter re-expresses them in the body frame
+at the current estimate.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Protocol
+
+import numpy as np
+
+from ..angles import sphere_directions
+from ..control.safety import Evidence, SafetyConfig
+from ..raycast import MeshRayCaster
+
+__all__ = ["EvidenceGatherer", "OccupiedMap"]
+
+
+class OccupiedMap(Protocol):
+    """What the gatherer needs of the local map (``auvcover.mapping.LocalMap``)."""
+
+    res: float
+
+    def cells_in_box(
+        self, eta: np.ndarray, lo: np.ndarray, hi: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]: ...
+
+
+def _rotation(psi: float) -> np.ndarray:
+    c, s = math.cos(psi), math.sin(psi)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+class EvidenceGatherer:
+    """Collects the obstacle points the safety filter keeps the hull clear of.
+
+    Parameters
+    ----------
+    cfg : SafetyConfig
+    hull_m : (3,) float, the hull's length, width and height [m].
+    sonar_half_beam_rad : half the sonar cone's full angle [rad].
+    prior_mesh : trimesh.Trimesh of the prior in NED, or None when there is no prior on
+        board.
+    max_points : the nearest this many points of each source are kept (the filter's cost is
+        per point; farther points of the same surface add no constraint).
+    """
+
+    def __init__(
+        self,
+        cfg: SafetyConfig,
+        hull_m: tuple[float, float, float],
+        *,
+        sonar_half_beam_rad: float,
+        prior_mesh: Any = None,
+        max_points: int = 48,
+    ) -> None:
+        self.cfg = cfg
+        self.half = 0.5 * np.asarray(hull_m, dtype=float)
+        self.tan_half_beam = math.tan(sonar_half_beam_rad)
+        self.reach = float(np.linalg.norm(self.half)) + cfg.lookahead_m
+        self._prior = (
+            None if prior_mesh is None else MeshRayCaster(prior_mesh.vertices, prior_mesh.faces)
+        )
+        self.max_points = int(max_points)
+        self._prior_dirs = sphere_directions(cfg.prior_rays)
+        self._alt_pts: list[tuple[float, np.ndarray]] = []
+        self.evidence = Evidence.empty()
+        self._next_update = -math.inf
+
+    def observe_altimeter(self, t: float, points_body: np.ndarray, eta_hat: np.ndarray) -> None:
+        """Remember the returns of a ping (body frame, at the ping's navigation pose)."""
+        if len(points_body):
+            rot = _rotation(float(eta_hat[3]))
+            world = np.asarray(eta_hat[:3], dtype=float) + points_body @ rot.T
+            self._alt_pts.append((t, world))
+
+    def gather(self, t: float, eta_hat: np.ndarray, local_map: OccupiedMap | None) -> Evidence:
+        """The evidence at time ``t`` (refreshed every ``update_period_s``, else the last)."""
+        if t + 1e-9 >= self._next_update:
+            self._next_update = t + self.cfg.update_period_s
+            self._gather(t, eta_hat, local_map)
+        return self.evidence
+
+    def _gather(self, t: float, eta_hat: np.ndarray, local_map: OccupiedMap | None) -> None:
+        cfg = self.cfg
+        pts, src, zs, inf = [], [], [], []
+        rot = _rotation(float(eta_hat[3]))
+        pos = np.asarray(eta_hat[:3], dtype=float)
+        if local_map is not None:
+            box = self.half + cfg.lookahead_m
+            body, _ = local_map.cells_in_box(eta_hat, -box, box)
+            if len(body):
+                rho = np.hypot(body[:, 0], body[:, 1])
+                pts.append(pos + body @ rot.T)
+                src.append(np.zeros(len(body), dtype=int))
+                zs.append(rho * self.tan_half_beam + 0.5 * local_map.res)
+                inf.append(np.full(len(body), 0.5 * local_map.res))
+        keep = t - cfg.altimeter_memory_s
+        self._alt_pts = [(ta, p) for ta, p in self._alt_pts if ta >= keep]
+        if self._alt_pts:
+            p = np.concatenate([p for _, p in self._alt_pts])
+            near = np.linalg.norm(p - pos, axis=1) <= self.reach
+            p = p[near]
+            pts.append(p)
+            src.append(np.ones(len(p), dtype=int))
+            zs.append(np.zeros(len(p)))
+            inf.append(np.zeros(len(p)))
+        if self._prior is not None:
+            d = self._prior_dirs
+            r = self._prior.cast(np.tile(pos, (len(d), 1)), d, self.reach)
+            hit = np.isfinite(r)
+            if hit.any():
+                loc = pos + d[hit] * r[hit, None]
+                pts.append(loc)
+                src.append(np.full(len(loc), 2, dtype=int))
+                zs.append(np.zeros(len(loc)))
+                inf.append(np.zeros(len(loc)))
+        if pts:
+            p = np.concatenate(pts)
+            source = np.concatenate(src)
+            # the nearest points of each source to the hull box, at this pose
+            a = np.abs((p - pos) @ rot)
+            dist = np.linalg.norm(np.maximum(a - self.half, 0.0), axis=1)
+            keep_idx = []
+            for k in range(3):
+                idx = np.flatnonzero(source == k)
+                if len(idx) > self.max_points:
+                    idx = idx[np.argpartition(dist[idx], self.max_points)[: self.max_points]]
+                keep_idx.append(idx)
+            sel = np.concatenate(keep_idx)
+            self.evidence = Evidence(
+                p[sel], source[sel], np.concatenate(zs)[sel], np.concatenate(inf)[sel]
+            )
+        else:
+            self.evidence = Evidence.empty()

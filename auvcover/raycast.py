@@ -1,0 +1,73 @@
+"""Batched ray casting against a triangle mesh with Embree (through ``embreex``).
+
+Shared by the simulator's true world and by the vehicle's own prior (the safety filter
+casts rays against the prior it planned on): one implementation of the float32 shift and
+Embree's distance query.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import MissingExtraError
+
+__all__ = ["MeshRayCaster"]
+
+
+class MeshRayCaster:
+    """First-hit distances of rays against a mesh.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float, NED [m].
+    faces : (f, 3) int.
+
+    Embree works in float32, so vertices are shifted to the mesh's lower corner
+    (:attr:`offset`) first: precision stays ~1e-5 m for meshes of kilometres.
+    """
+
+    def __init__(self, vertices: np.ndarray, faces: np.ndarray) -> None:
+        try:
+            from embreex import rtcore_scene
+            from embreex.mesh_construction import TriangleMesh
+        except ImportError:
+            raise MissingExtraError(
+                "ray casting needs embreex (trimesh would fall back to a ~100x slower intersector)",
+                hint="pip install embreex",
+            ) from None
+        v = np.asarray(vertices, dtype=float)
+        #: the shift applied before Embree's float32 (n, e, d) [m]
+        self.offset = v.min(axis=0) if len(v) else np.zeros(3)
+        self.scene = rtcore_scene.EmbreeScene()
+        TriangleMesh(
+            scene=self.scene,
+            vertices=(v - self.offset).astype(np.float32),
+            indices=np.asarray(faces, dtype=np.int32),
+        )
+
+    def cast_tfar(
+        self, origins_local: np.ndarray, dirs: np.ndarray, max_range: float
+    ) -> np.ndarray:
+        """Embree's DISTANCE query on origins already shifted by ``-offset`` (float32).
+
+        Returns
+        -------
+        (k,) float32: range to the first hit [m]; exactly ``float32(max_range)`` for none.
+        """
+        return self.scene.run(
+            origins_local,
+            np.asarray(dirs, dtype=np.float32).reshape(-1, 3),
+            dists=np.full(origins_local.shape[0], max_range, dtype=np.float32),
+            query="DISTANCE",
+        )
+
+    def cast(self, origins: np.ndarray, dirs: np.ndarray, max_range: float) -> np.ndarray:
+        """Ranges [m] of rays from ``origins`` (k, 3) NED along unit ``dirs`` (k, 3); ``inf``
+        where nothing is hit within ``max_range``."""
+        o = (np.asarray(origins, dtype=float).reshape(-1, 3) - self.offset).astype(np.float32)
+        if o.shape[0] == 0:
+            return np.empty(0)
+        tfar = self.cast_tfar(o, dirs, max_range)
+        r = tfar.astype(np.float64)
+        r[tfar == np.float32(max_range)] = np.inf
+        return r
