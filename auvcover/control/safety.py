@@ -20,9 +20,10 @@ simulator only *scores* clearance.
 
 **Constraint.** For each point, ``c`` is its distance to the hull box (length × width ×
 height, body axes) and ``n`` the unit direction from the box to it. Let ``g = c − keep_out``
-with ``keep_out = vehicle.safety_margin_m + buffer_m`` for sensed points (the buffer covers
-the map's cell size, range noise and the drift of the navigation over the map's memory) and
-``vehicle.safety_margin_m + prior_uncertainty_m`` for the prior. The vehicle, moving toward
+with ``keep_out = vehicle.safety_margin_m`` plus ``buffer_m`` for map cells (the map's cell
+size, range noise and the drift of the navigation over the map's memory),
+``altimeter_buffer_m`` for the bottom beams' returns (range noise only: they are fresh) and
+``prior_uncertainty_m`` for the prior. The vehicle, moving toward
 the point at ``s``, can stop within ``s · t_r + s² / (2 a)``, with ``a = brake_fraction ·
 max_accel`` and ``t_r = reaction_s`` plus one control step. So the ground speed toward the point is limited to::
 
@@ -77,6 +78,19 @@ class SafetyConfig:
         0.15,
         doc="kept beyond vehicle.safety_margin_m from sensed obstacles: map cell size, range "
         "noise and navigation drift over the map's memory",
+        ge=0.0,
+    )
+    map_min_occupancy: float = field(
+        0.8,
+        doc="a map cell counts as an obstacle from this occupancy probability (0.8: at least two "
+        "returns, so one sonar outlier does not throw the vehicle back)",
+        ge=0.5,
+        lt=1.0,
+    )
+    altimeter_buffer_m: float = field(
+        0.05,
+        doc="kept beyond vehicle.safety_margin_m from the bottom-looking beams' returns (their "
+        "range noise; they are fresh, so no map or drift error)",
         ge=0.0,
     )
     prior_uncertainty_m: float = field(
@@ -209,6 +223,8 @@ class SafetyFilter:
         self._alpha = 1.0 - math.exp(-dt / cfg.current_window_s)
         self.max_current = cfg.max_current_mps or max(v.max_sway_mps - follow_sway_mps, 0.0)
         self.dt = dt
+        #: extra distance kept per source ("map", "altimeter", "prior") [m]
+        self._buffers = np.array([cfg.buffer_m, cfg.altimeter_buffer_m, cfg.prior_uncertainty_m])
         self.evidence = Evidence.empty()
         self._contact = np.zeros((0, 3))
         # state, for the log
@@ -261,9 +277,7 @@ class SafetyFilter:
             c[inside] = -np.min(self.half - a[inside], axis=1)
         c = c - ev.inflate
         prior = ev.source == 2
-        keep_out = np.where(
-            prior, self.margin + self.cfg.prior_uncertainty_m, self.margin + self.cfg.buffer_m
-        )
+        keep_out = self.margin + self._buffers[ev.source]
         gap = c - keep_out
         s_max = stop_speed(gap, self.accel, self.reaction)
         s_max = np.maximum(s_max, -self.retreat_mps)

@@ -460,6 +460,23 @@ class LocalMap:
         """
         return self.cells_in_box(eta, lo, hi)[0]
 
+    def occupancy(self, points: np.ndarray) -> np.ndarray:
+        """Occupancy probability of the cells at ``points`` (k, 3) NED [m]; 0.5 where unknown.
+
+        One tree look-up per point (~1 µs): for the few cells near the hull the safety filter
+        weighs (a cell hit once reads 0.7, twice 0.84 with the default sensor model).
+        """
+        self.flush()
+        out = np.full(len(points), 0.5)
+        for i, p in enumerate(np.asarray(points, dtype=float)):
+            node = self.tree.search(p)
+            if node is not None:
+                try:
+                    out[i] = node.getOccupancy()
+                except Exception:  # noqa: BLE001 - octomap-python's null node: unknown
+                    pass
+        return out
+
     # ------------------------------------------------------------------ export
     def write_bt(self, path: str | PathLike[str]) -> None:
         """Write the map as an OctoMap binary ``.bt`` (octovis, ROS ``octomap_server``)."""

@@ -35,6 +35,8 @@ class OccupiedMap(Protocol):
         self, eta: np.ndarray, lo: np.ndarray, hi: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]: ...
 
+    def occupancy(self, points: np.ndarray) -> np.ndarray: ...
+
 
 def _rotation(psi: float) -> np.ndarray:
     c, s = math.cos(psi), math.sin(psi)
@@ -99,6 +101,16 @@ class EvidenceGatherer:
         if local_map is not None:
             box = self.half + cfg.lookahead_m
             body, _ = local_map.cells_in_box(eta_hat, -box, box)
+            if len(body) > 4 * self.max_points:
+                # the nearest cells only: their confirmation is asked of the tree one by one
+                a = np.abs(body)
+                dist = np.linalg.norm(np.maximum(a - self.half, 0.0), axis=1)
+                body = body[np.argpartition(dist, 4 * self.max_points)[: 4 * self.max_points]]
+            if len(body):
+                # a single return (an outlier, a fish) is not an obstacle: only cells whose
+                # occupancy shows repeated returns count
+                occ = local_map.occupancy(pos + body @ rot.T)
+                body = body[occ >= cfg.map_min_occupancy]
             if len(body):
                 rho = np.hypot(body[:, 0], body[:, 1])
                 pts.append(pos + body @ rot.T)
