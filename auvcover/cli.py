@@ -267,7 +267,7 @@ def plan_cmd(
     from rich.table import Table
 
     from .errors import PlanningError
-    from .planning.export import plan_file, plan_summary
+    from .planfile import plan_file, plan_summary
     from .planning.types import PlanParams
 
     levels = None
@@ -414,8 +414,8 @@ def run_cmd(
     from .errors import EXIT_ABORTED, EXIT_CONTACT, MissionError
     from .fileio import check_output_path
     from .mission.schema import apply_overrides, load_mission
+    from .online import run
     from .recording import Recorder
-    from .sim.runner import run
 
     if duration_s is not None and not duration_s > 0:
         raise MissionError(f"expected a positive duration, got {duration_s}", where="--duration-s")

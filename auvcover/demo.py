@@ -58,12 +58,12 @@ def run_demo(
     shows the loops not completed).
     """
     from .mission.schema import load_mission
-    from .planning.export import plan_file
+    from .online import run
+    from .planfile import plan_file
     from .planning.types import PlanParams
     from .recording import Recorder
     from .report.html import headline_rows
     from .report.output import _clean, prepare_output_dir, report_log_file
-    from .sim.runner import run
 
     say = progress or (lambda _msg: None)
     out = prepare_output_dir(out_dir)

@@ -60,8 +60,8 @@ def cirs_tank_mission(
     set-up ``tank_mission`` (``missions/pool.yaml``: no GPS or current indoors, the sonar at
     the hull's bottom, tank-sized regions and closure)."""
     from .mission.schema import load_mission
+    from .planfile import plan_file
     from .planning import PlanParams
-    from .planning.export import plan_file
 
     planned = plan_file(
         str(obj_path),

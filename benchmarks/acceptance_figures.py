@@ -20,10 +20,10 @@ import tempfile
 from pathlib import Path
 
 from auvcover.mission.schema import load_mission
+from auvcover.online import MissionResult, run
+from auvcover.planfile import plan_file
 from auvcover.planning import PlanParams
-from auvcover.planning.export import plan_file
 from auvcover.recording import Recorder
-from auvcover.sim.runner import MissionResult, run
 from auvcover.testing import cirs_tank_mission, cirs_vertical_mission
 
 REPO = Path(__file__).resolve().parents[1]

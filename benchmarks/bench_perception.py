@@ -24,19 +24,15 @@ import time
 
 import numpy as np
 
+from auvcover.environment import CurrentConfig, WorldConfig
 from auvcover.estimation import EstimationConfig, ProfileEstimator
 from auvcover.mapping import LocalMap, MappingConfig
-from auvcover.sim.config import (
-    CurrentConfig,
-    NavigationConfig,
-    SonarConfig,
-    VehicleConfig,
-    WorldConfig,
-)
+from auvcover.sensors import NavigationConfig, SonarConfig
 from auvcover.sim.navigation import Navigation
 from auvcover.sim.sonar import Sonar
 from auvcover.sim.vehicle import Vehicle, VehicleState
 from auvcover.sim.world import load_world
+from auvcover.vehicle import VehicleConfig
 
 DT = 0.1  # [s] simulation step
 OFFSET = 5.0  # [m] distance kept from the flank

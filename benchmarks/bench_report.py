@@ -5,7 +5,7 @@ included).
     /work/venv/bin/python benchmarks/bench_report.py --synthetic # 1 h circling a cylinder, no simulator
 
 The seamount log is the demo mission with ``executor.laps`` raised until the planned time
-reaches one hour, run by ``auvcover.sim.runner.run`` (not timed); the synthetic log is
+reaches one hour, run by ``auvcover.online.run`` (not timed); the synthetic log is
 ``auvcover.report.synthetic.circle_log`` written with the MCAP recorder. The timed part is
 ``report_log_file``: read the log, decode the embedded world mesh, statistics, coverage of
 profile following and of the overhead survey, five PNG figures and report.html. Prints wall
@@ -27,10 +27,10 @@ import numpy as np
 def _seamount_log(folder: Path) -> Path:
     from auvcover.demo import DEMO_LEVELS_M, DEMO_OFFSET_M, demo_source
     from auvcover.mission.schema import load_mission
-    from auvcover.planning.export import plan_file
+    from auvcover.online import run
+    from auvcover.planfile import plan_file
     from auvcover.planning.types import PlanParams
     from auvcover.recording import Recorder
-    from auvcover.sim.runner import run
 
     params = PlanParams(
         offset_m=DEMO_OFFSET_M, aperture_rad=float(np.radians(60.0)), levels_m=DEMO_LEVELS_M

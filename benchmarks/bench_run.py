@@ -19,8 +19,8 @@ import time
 from pathlib import Path
 
 from auvcover.mission.schema import load_mission
+from auvcover.online import run
 from auvcover.recording import Recorder
-from auvcover.sim.runner import run
 
 REPO = Path(__file__).resolve().parents[1]
 

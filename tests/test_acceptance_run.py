@@ -11,10 +11,11 @@ import numpy as np
 import pytest
 
 from auvcover.mission.schema import load_mission
+from auvcover.online import run
+from auvcover.planfile import plan_file
 from auvcover.planning import PlanParams
-from auvcover.planning.export import plan_file
 from auvcover.recording import Recorder, read_log
-from auvcover.sim.runner import component_rngs, run
+from auvcover.seeds import component_rngs
 from auvcover.sim.world import load_world
 from auvcover.testing import cirs_tank_mission, cirs_vertical_mission
 

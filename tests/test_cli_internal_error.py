@@ -35,7 +35,7 @@ def test_exit_code_is_documented_70():
 
 
 def test_plan_fault_is_one_line_exit_70_nothing_written(monkeypatch, tmp_path):
-    import auvcover.planning.export as export
+    import auvcover.planfile as export
 
     monkeypatch.delenv("AUVCOVER_DEBUG", raising=False)
     monkeypatch.setattr(export, "plan_file", _boom)
@@ -85,7 +85,7 @@ def test_debug_shows_the_traceback(how, tmp_path):
     script = textwrap.dedent(
         """
         import sys
-        import auvcover.planning.export as export
+        import auvcover.planfile as export
         def boom(*a, **k):
             raise ZeroDivisionError("injected fault")
         export.plan_file = boom

@@ -301,8 +301,8 @@ def test_set_prior_plans_on_the_inaccurate_prior_that_run_flies_against(tmp_path
     inaccurate), the file stays the true world, and ``run`` rebuilds that same prior."""
     import numpy as np
 
-    from auvcover.planning.export import planning_prior
-    from auvcover.sim.runner import component_rngs
+    from auvcover.mission.build import planning_prior
+    from auvcover.seeds import component_rngs
     from auvcover.sim.world import load_world
 
     base = ["plan", str(REPO / "bathymetry" / "seamount.xyz"), "--levels-m", "33", "-q"]
@@ -331,10 +331,10 @@ def test_run_records_the_prior_beside_the_truth(tmp_path):
     import numpy as np
 
     from auvcover.mission.schema import apply_overrides
+    from auvcover.online import run
     from auvcover.recording import Recorder
     from auvcover.recording import registry as reg
     from auvcover.report.world import embedded_world_mesh
-    from auvcover.sim.runner import run
 
     m = load_mission(REPO / "missions" / "seamount.yaml")
     run(m, Recorder(tmp_path / "exact.mcap"), duration_s=1.0)

@@ -1,6 +1,7 @@
-"""Tolerances of the bathymetry readers and builders, in one place (issue 2 §2).
+"""Tolerances of the bathymetry readers and builders, in one place (issue 2 §2), and how the
+prior departs from the truth (:class:`PriorConfig`, the ``world.prior`` mission section).
 
-These are not mission parameters: they decide how files are interpreted (when a point cloud is a
+The tolerances are not mission parameters: they decide how files are interpreted (when a point cloud is a
 grid, how long a triangle edge may be) and are documented here once instead of as bare epsilons
 inside the algorithms.
 """
@@ -11,7 +12,7 @@ from dataclasses import dataclass
 
 from ..config import field
 
-__all__ = ["BathymetryTolerances", "TOLERANCES"]
+__all__ = ["BathymetryTolerances", "TOLERANCES", "PriorConfig"]
 
 
 @dataclass(frozen=True)
@@ -57,3 +58,19 @@ class BathymetryTolerances:
 
 #: the tolerances every reader uses unless given others
 TOLERANCES = BathymetryTolerances()
+
+
+@dataclass(frozen=True)
+class PriorConfig:
+    """How the prior used for planning differs from the true world (paper: inaccurate prior)."""
+
+    coarsen_m: float = field(0.0, doc="resample the prior to this cell size; 0 keeps it", ge=0.0)
+    offset_n_m: float = field(0.0, doc="prior shifted north by this much")
+    offset_e_m: float = field(0.0, doc="prior shifted east by this much")
+    offset_d_m: float = field(0.0, doc="prior shifted down by this much")
+    noise_m: float = field(0.0, doc="std of Gaussian depth noise added to the prior", ge=0.0)
+
+    @property
+    def exact(self) -> bool:
+        """The prior is the truth itself (no degradation asked)."""
+        return self == PriorConfig()

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._lazy import trimesh
-from ..sim.config import PriorConfig
+from .config import PriorConfig
 from .core import Bathymetry
 from .query import bilinear_depth
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..sim.config import VehicleConfig
+from ..vehicle import VehicleConfig
 
 __all__ = ["Setpoint", "merge_setpoints", "vehicle_limits"]
 

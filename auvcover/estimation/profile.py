@@ -49,7 +49,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..mapping.local_map import LocalMap
-from ..sim.config import VehicleConfig
+from ..vehicle import VehicleConfig
 from .config import EstimationConfig
 
 __all__ = ["ProfileEstimate", "fit_line", "regions", "ProfileEstimator", "REGION_AXES"]

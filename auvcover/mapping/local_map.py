@@ -42,7 +42,7 @@ import octomap
 
 from ..errors import OutputError
 from ..fileio import atomic_path
-from ..sim.sonar import SonarBatch
+from ..sensors import SonarBatch
 from .config import MappingConfig
 
 __all__ = ["LocalMap"]

@@ -20,12 +20,14 @@ import yaml
 
 from ..config import field, from_mapping, to_mapping
 from ..control.config import ControlConfig
+from ..environment import CurrentConfig, WorldConfig
 from ..errors import MissionError
 from ..estimation.config import EstimationConfig
 from ..mapping.config import MappingConfig
 from ..planning.io import plan_from_mapping, plan_to_mapping
 from ..planning.types import CoveragePlan
-from ..sim.config import CurrentConfig, NavigationConfig, SonarConfig, VehicleConfig, WorldConfig
+from ..sensors import NavigationConfig, SonarConfig
+from ..vehicle import VehicleConfig
 
 __all__ = [
     "SCHEMA",

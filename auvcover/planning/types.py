@@ -7,9 +7,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..control.config import HorizontalConfig
-from ..sim.config import VehicleConfig
-
 __all__ = ["PlanParams", "Loop", "Transit", "CoveragePlan"]
 
 
@@ -24,11 +21,12 @@ class PlanParams:
     top_depth_m, bottom_depth_m : depth band for automatic levels [m].
     launch_ne_m : (north, east) of the launch point, local [m].
     order : ``"deepest-first"`` or ``"shallowest-first"``.
-    speed_mps : along-track speed used for duration estimates [m/s] (default: the
-        horizontal follower's sway speed).
+    speed_mps : along-track speed used for duration estimates [m/s]. Planning does not know
+        the vehicle: the caller passes it (``plan_file`` passes the mission's
+        ``control.horizontal.sway_speed_mps``; the default is that key's default).
     clearance_m : transit clearance from the prior (vehicle half-size plus margin) [m].
-    transit_speed_mps : speed of dive and transits used for duration estimates [m/s]
-        (default: the vehicle's transit speed).
+    transit_speed_mps : speed of dive and transits used for duration estimates [m/s], passed in
+        like ``speed_mps`` (``plan_file``: the mission's ``vehicle.transit_speed_mps``).
     edge_order : within-level ordering strategy, ``"greedy-2opt"`` or ``"greedy"``.
     min_level_depth_m : levels shallower than this are not planned: the vehicle (1 m high)
         must be submerged to follow a profile [m].
@@ -66,9 +64,9 @@ class PlanParams:
     bottom_depth_m: float | None = None
     launch_ne_m: tuple[float, float] | None = None
     order: str = "deepest-first"
-    speed_mps: float = HorizontalConfig().sway_speed_mps
+    speed_mps: float = 0.3
     clearance_m: float = 1.5
-    transit_speed_mps: float = VehicleConfig().transit_speed_mps
+    transit_speed_mps: float = 0.5
     edge_order: str = "greedy-2opt"
     min_level_depth_m: float = 1.0
     min_path_length_m: float = 3.0

@@ -55,7 +55,7 @@ def load_world_mesh(
     source: str, base_dir: Path, world: dict[str, Any] | None = None
 ) -> trimesh.Trimesh:
     """Load a true world like a mission does (``source`` a path or ``builtin:NAME``)."""
-    from ..sim.config import WorldConfig
+    from ..environment import WorldConfig
     from ..sim.world import load_world
 
     data = dict(world or {})

@@ -31,7 +31,7 @@ import math
 
 import numpy as np
 
-from .config import NavigationConfig
+from ..sensors import NavigationConfig
 from .vehicle import VehicleState, wrap_angle
 
 __all__ = ["Navigation"]

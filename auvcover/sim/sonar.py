@@ -24,51 +24,16 @@ All rays of all beams of a step go to the world in one Embree call.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 
-from .config import SonarConfig
+from ..sensors import SonarBatch, SonarConfig
 from .world import World
 
-__all__ = ["SonarBatch", "Sonar", "beam_axes"]
+__all__ = ["Sonar", "beam_axes"]
 
 _EPS_T = 1e-9  # [s] beams exactly at a step's end belong to the next step
 _TWO_PI = 2.0 * math.pi
-
-
-@dataclass(frozen=True)
-class SonarBatch:
-    """The beams fired during one simulation step.
-
-    Attributes
-    ----------
-    t : (k,) float
-        Beam times [s].
-    bearing_rad : (k,) float
-        Bearing in the scan plane [rad]; 0 = ahead; horizontal: + starboard; vertical: + down.
-    range_m : (k,) float
-        Range along the beam axis from the sensor [m]; NaN = no return.
-    true_pose : (k, 4) float
-        True vehicle pose n, e, d [m], psi [rad] at firing.
-    est_pose : (k, 4) float
-        Navigation estimate at firing.
-    plane : str
-        ``"horizontal"`` or ``"vertical"``.
-    mount_m : (3,) float
-        Sensor position in the body frame (x fwd, y stbd, z down) [m].
-    """
-
-    t: np.ndarray
-    bearing_rad: np.ndarray
-    range_m: np.ndarray
-    true_pose: np.ndarray
-    est_pose: np.ndarray
-    plane: str
-    mount_m: np.ndarray = field(default_factory=lambda: np.zeros(3))
-
-    def __len__(self) -> int:
-        return int(self.t.shape[0])
 
 
 def beam_axes(

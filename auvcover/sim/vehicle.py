@@ -22,7 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..angles import wrap_angle
-from .config import CurrentConfig, VehicleConfig
+from ..environment import CurrentConfig
+from ..vehicle import VehicleConfig
 
 __all__ = ["VehicleState", "Vehicle", "Current", "wrap_angle"]
 

@@ -17,8 +17,8 @@ import numpy as np
 import trimesh
 
 from ..bathymetry.core import Bathymetry
+from ..environment import WorldConfig
 from ..errors import MissingExtraError, SimulationError
-from .config import WorldConfig
 
 __all__ = ["World", "load_world", "sphere_directions"]
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from auvcover.bathymetry import Bathymetry, degrade, depth_at, solid_mesh, surface_mesh
-from auvcover.sim.config import PriorConfig
+from auvcover.bathymetry.config import PriorConfig
 
 
 def _paraboloid(holes: bool = False) -> Bathymetry:

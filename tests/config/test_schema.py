@@ -10,7 +10,8 @@ from auvcover.config import describe, from_mapping, to_mapping
 from auvcover.errors import MissionError
 from auvcover.mission.schema import SECTIONS, Mission, dump_mission, load_mission
 from auvcover.planning.types import CoveragePlan, Loop, PlanParams, Transit
-from auvcover.sim.config import SonarConfig, VehicleConfig
+from auvcover.sensors import SonarConfig
+from auvcover.vehicle import VehicleConfig
 
 
 def _plan() -> CoveragePlan:

@@ -8,13 +8,15 @@ import numpy as np
 import pytest
 import trimesh
 
+from auvcover.environment import CurrentConfig
 from auvcover.estimation import EstimationConfig, ProfileEstimator, fit_line, regions
 from auvcover.mapping import LocalMap, MappingConfig
-from auvcover.sim.config import CurrentConfig, NavigationConfig, SonarConfig, VehicleConfig
+from auvcover.sensors import NavigationConfig, SonarConfig
 from auvcover.sim.navigation import Navigation
 from auvcover.sim.sonar import Sonar
 from auvcover.sim.vehicle import Vehicle, VehicleState
 from auvcover.sim.world import World
+from auvcover.vehicle import VehicleConfig
 
 VEH = VehicleConfig()
 EST = EstimationConfig()

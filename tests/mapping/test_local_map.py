@@ -11,7 +11,7 @@ import pytest
 import trimesh
 
 from auvcover.mapping import LocalMap, MappingConfig
-from auvcover.sim.config import SonarConfig
+from auvcover.sensors import SonarConfig
 from auvcover.sim.sonar import Sonar
 from auvcover.sim.world import World
 

@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 from auvcover.bathymetry.core import Bathymetry
+from auvcover.mission.build import build_mission
 from auvcover.mission.schema import dump_mission, load_mission
+from auvcover.planfile import plan_summary
 from auvcover.planning import PlanParams, plan
-from auvcover.planning.export import build_mission, plan_summary
 from auvcover.planning.geojson import epsg_code, plan_to_geojson
 
 from .helpers import cone

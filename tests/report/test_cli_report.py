@@ -129,9 +129,9 @@ def test_transect_report_has_the_side_view(repo, tmp_path, circle_mcap):
     """A transect's report adds the side view: the C object cut by the transect's plane
     (along-track −24…56 m: the 80 m seabed slab, start at north −16 m) and the track on it."""
     from auvcover.mission.schema import load_mission
+    from auvcover.online import run
     from auvcover.recording import Recorder, read_log
     from auvcover.report.plots import plot_side_view
-    from auvcover.sim.runner import run
     from auvcover.sim.world import load_world
 
     m = load_mission(repo / "missions" / "c_object.yaml")

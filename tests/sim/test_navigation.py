@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from auvcover.sim.config import NavigationConfig
+from auvcover.sensors import NavigationConfig
 from auvcover.sim.navigation import Navigation
 from auvcover.sim.vehicle import VehicleState
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from auvcover.sim.config import SonarConfig
+from auvcover.sensors import SonarConfig
 from auvcover.sim.sonar import Sonar
 from auvcover.sim.world import World
 

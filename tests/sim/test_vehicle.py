@@ -7,8 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from auvcover.sim.config import CurrentConfig, VehicleConfig
+from auvcover.environment import CurrentConfig
 from auvcover.sim.vehicle import Vehicle, VehicleState
+from auvcover.vehicle import VehicleConfig
 
 STILL = CurrentConfig(north_mps=0.0, east_mps=0.0, gust_mps=0.0)
 

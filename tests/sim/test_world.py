@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from auvcover.sim.config import WorldConfig
+from auvcover.environment import WorldConfig
 from auvcover.sim.world import World, load_world, sphere_directions
 
 
@@ -79,7 +79,7 @@ def test_following_distance_planes():
 
 
 def test_load_world_builtin_c_object_and_degraded_seamount_prior():
-    from auvcover.sim.config import PriorConfig
+    from auvcover.bathymetry.config import PriorConfig
     from auvcover.sim.world import load_world
 
     c = load_world(WorldConfig(source="builtin:c_object"), ".", np.random.default_rng(0))

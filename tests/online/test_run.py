@@ -12,8 +12,8 @@ from typer.testing import CliRunner
 from auvcover.cli import app
 from auvcover.errors import EXIT_ABORTED, EXIT_BAD_INPUT
 from auvcover.mission.schema import load_mission
+from auvcover.online import run
 from auvcover.recording import Recorder, part_path, read_log
-from auvcover.sim.runner import run
 
 
 @pytest.fixture

@@ -1,47 +1,32 @@
-"""From a plan to the files users keep: ``mission.yaml``, ``plan.geojson``, ``plan.png``, and
-the machine-readable summary (issue 2 §4; paper §5.1).
+"""The use case behind ``auvcover plan``: from a bathymetry file to the files users keep,
+``mission.yaml``, ``plan.geojson``, ``plan.png``, and the machine-readable summary (issue 2 §4;
+paper §5.1).
 
-:func:`plan_file` is the use case behind ``auvcover plan``: check every output path, load
-the prior, plan, write the outputs atomically, and return what the CLI displays.
+:func:`plan_file` checks every output path, loads the prior, plans (``planning/``), builds
+the mission (``mission/build.py``), writes the outputs atomically, and returns what the CLI
+displays. It sits above ``planning/``, ``mission/`` and ``report/`` so that none of them has
+to import another upwards.
 """
 
 from __future__ import annotations
 
 import json
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..bathymetry.core import Bathymetry
-from ..control.config import ControlConfig
-from ..fileio import atomic_path, atomic_write_text, check_output_path
-from ..mapping.config import MappingConfig
-from ..mission.schema import (
-    Mission,
-    apply_overrides,
-    check_sonar_range,
-    dump_mission,
-    sonar_range_needed,
-)
-from ..sim.config import SonarConfig, VehicleConfig, WorldConfig
-from .core import cone_bias_warnings, plan
-from .geojson import plan_to_geojson
-from .io import plan_yaml_text
-from .types import CoveragePlan, PlanParams
+from .fileio import atomic_path, atomic_write_text, check_output_path
+from .mission.build import build_mission, mission_text, planning_prior, relative_source
+from .mission.schema import Mission, apply_overrides, check_sonar_range
+from .planning.core import cone_bias_warnings, plan
+from .planning.geojson import plan_to_geojson
+from .planning.types import CoveragePlan, PlanParams
 
-__all__ = [
-    "PlanResult",
-    "plan_file",
-    "build_mission",
-    "mission_text",
-    "plan_summary",
-    "planning_prior",
-    "relative_source",
-]
+__all__ = ["PlanResult", "plan_file", "plan_summary"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -53,68 +38,6 @@ class PlanResult:
     mission_path: Path
     plot_path: Path | None
     geojson_path: Path | None
-
-
-def relative_source(source: str, mission_path: str | os.PathLike[str]) -> str:
-    """``source`` relative to the mission file's folder (``builtin:`` names kept)."""
-    if source.startswith("builtin:"):
-        return source
-    folder = Path(mission_path).resolve().parent
-    return Path(os.path.relpath(Path(source).resolve(), folder)).as_posix()
-
-
-def build_mission(
-    bathy: Any,
-    cplan: CoveragePlan,
-    *,
-    source: str,
-    name: str,
-    z_is_depth: bool = False,
-    file_frame: str = "enu",
-    sonar_max_range_m: float | None = None,
-) -> Mission:
-    """A coverage mission embedding ``cplan`` with every other section at its default.
-
-    ``source`` is written as given (make it relative to the mission file first);
-    ``control.horizontal.offset_m`` is set to Ω.
-    """
-    control = ControlConfig()
-    control = replace(
-        control, horizontal=replace(control.horizontal, offset_m=cplan.params.offset_m)
-    )
-    sonar = SonarConfig()
-    mapping = MappingConfig()
-    if sonar_max_range_m is not None:
-        sonar = replace(sonar, max_range_m=float(sonar_max_range_m))
-        sonar.validate("sonar")
-    else:
-        # a large Ω needs a longer range than the default (the SeaKing reaches 100 m)
-        need = float(np.ceil(sonar_range_needed(cplan.params.offset_m, VehicleConfig())))
-        if sonar.max_range_m < need:
-            sonar = replace(sonar, max_range_m=need)
-    if mapping.local_radius_m < sonar.max_range_m + 5.0:
-        # the local map must hold the cells of everything the sonar reaches
-        mapping = replace(mapping, local_radius_m=float(np.ceil(sonar.max_range_m + 5.0)))
-    return Mission(
-        name=name,
-        type="coverage",
-        seed=0,
-        origin=np.asarray(bathy.origin, dtype=float),
-        crs=bathy.crs,
-        plan=cplan,
-        world=WorldConfig(source=source, z_is_depth=z_is_depth, file_frame=file_frame),
-        sonar=sonar,
-        mapping=mapping,
-        control=control,
-    )
-
-
-def mission_text(mission: Mission, comments: Mapping[str, str] | None = None) -> str:
-    """``mission.yaml`` text: the sections by :func:`dump_mission` (with ``comments`` on
-    overridden keys), then the plan written by :func:`~auvcover.planning.io.plan_yaml_text`
-    (fast on large plans)."""
-    head = dump_mission(replace(mission, plan=None), comments)
-    return head + (plan_yaml_text(mission.plan) if mission.plan is not None else "")
 
 
 def plan_summary(cplan: CoveragePlan, mission_path: str | None = None) -> dict[str, Any]:
@@ -154,20 +77,6 @@ def plan_summary(cplan: CoveragePlan, mission_path: str | None = None) -> dict[s
     }
 
 
-def planning_prior(truth: Bathymetry, mission: Mission) -> Bathymetry:
-    """The bathymetry to plan on: the file itself, or, when the mission's ``world.prior``
-    (``--set world.prior.*``) makes the prior differ from the truth, the degraded prior that
-    ``run`` builds from the same file with the world generator of the mission's seed. The
-    plan is made on the inaccurate prior and flown in the truth, as in the paper; the file
-    stays the mission's true world."""
-    if mission.world.prior.exact:
-        return truth
-    from ..bathymetry import degrade
-    from ..sim.runner import component_rngs
-
-    return degrade(truth, mission.world.prior, component_rngs(mission.seed)["world"])
-
-
 def plan_file(
     source: str,
     params: PlanParams,
@@ -186,9 +95,11 @@ def plan_file(
     Every output path is checked before any work, so a missing folder fails at once and
     nothing is written. Outputs are written atomically. ``overrides`` are ``KEY=VALUE``
     mission values (``--set``, see :func:`~auvcover.mission.schema.apply_overrides`),
-    validated before the bathymetry is read.
+    validated before the bathymetry is read. The duration estimate uses the mission's speeds
+    (``control.horizontal.sway_speed_mps``, ``vehicle.transit_speed_mps``, after
+    ``overrides``): they replace ``params``' own.
     """
-    from ..bathymetry import load
+    from .bathymetry import load
 
     mission_path = check_output_path(output, "--output")
     plot_path = check_output_path(plot, "--plot") if plot else None
@@ -196,6 +107,11 @@ def plan_file(
     base = Mission()
     if overrides:  # fail on a bad --set before the (possibly long) planning
         base = apply_overrides(Mission(), overrides, check_range=False)[0]
+    params = replace(
+        params,
+        speed_mps=base.control.horizontal.sway_speed_mps,
+        transit_speed_mps=base.vehicle.transit_speed_mps,
+    )
     bathy = planning_prior(load(source, z_is_depth=z_is_depth, file_frame=file_frame), base)
     cplan = plan(bathy, params)
     stem = Path(source).stem if not source.startswith("builtin:") else source.split(":", 1)[1]
@@ -225,7 +141,7 @@ def plan_file(
         doc = plan_to_geojson(cplan, bathy.origin, bathy.crs)
         atomic_write_text(geojson_path, json.dumps(doc), "--geojson")
     if plot_path is not None:
-        from ..report.plan_plot import plot_plan
+        from .report.plan_plot import plot_plan
 
         with atomic_path(plot_path, "--plot") as tmp:
             plot_plan(
