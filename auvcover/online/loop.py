@@ -23,7 +23,7 @@ Each step of ``dt`` (``executor.dt_s``) runs these stages, in the paper's order:
 7. **estimation**: every ``estimation.update_period_s`` the regions' profiles are
    re-estimated;
 8. **scoring**: the true hull clearance is checked when due (:mod:`auvcover.sim.scoring`);
-9. **recording**: telemetry at ``executor.log_rate_hz``, beams, estimates at the update rate,
+9. **recording**: telemetry (with the setpoint flown) at ``executor.log_rate_hz``, beams, estimates at the update rate,
    occupied cells every ``executor.map_cloud_period_s`` and events.
 
 Determinism: one ``numpy.random.Generator`` per component (:mod:`auvcover.seeds`); no wall
@@ -211,6 +211,8 @@ class StepLoop:
         self.reason = ""
         self.true_eta = self.vehicle.state.eta
         self.est_eta = self.nav.eta
+        #: the setpoint of the latest step (after the safety filter)
+        self.nu_ref = np.zeros(4)
         self.sonar_steps: list[tuple[float, float, Any, Any, Any, Any]] = []
         if recorder is not None:
             self.record_header()
@@ -245,7 +247,7 @@ class StepLoop:
     def step(self, t: float, dt: float) -> None:
         """One step [t, t + dt), stage by stage."""
         nu_ref = self.executor_stage(t, dt)
-        nu_ref = self.safety_filter(t, nu_ref, self.true_eta)
+        nu_ref = self.nu_ref = self.safety_filter(t, nu_ref, self.true_eta)
         true0, est0 = self.true_eta, self.est_eta
         state1 = self.vehicle_stage(nu_ref, t, dt)
         self.navigation_stage(state1, t + dt, dt)
@@ -397,6 +399,7 @@ class StepLoop:
                     "lap": ex.lap,
                 },
             )
+            self.recorder.setpoint(t1, self.nu_ref)
 
     def flush_events(self, at: float) -> None:
         """Count the pending events and log them at ``at``."""

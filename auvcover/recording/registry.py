@@ -29,6 +29,7 @@ __all__ = [
     "PLAN",
     "ERRORS",
     "STATE",
+    "SETPOINT",
     "EVENTS",
     "META",
     "estimation_topic",
@@ -50,6 +51,8 @@ WORLD_PRIOR = "/world/prior"
 PLAN = "/plan"
 ERRORS = "/errors"
 STATE = "/state"
+#: the body velocity setpoint the vehicle flew (executor, then safety filter)
+SETPOINT = "/control/setpoint"
 EVENTS = "/events"
 META = "/meta"
 _ESTIMATION_PREFIX = "/estimation/"
@@ -110,6 +113,19 @@ _JSON_SCHEMAS: dict[str, dict[str, Any]] = {
             "lap": {"type": "integer"},
         },
         "required": ["behaviour", "state", "loop", "lap"],
+    },
+    "auvcover.Setpoint": {
+        "title": "auvcover.Setpoint",
+        "description": "Commanded body velocity (FRD) over the step ending at the stamp: the "
+        "executor's merged setpoint after the safety filter",
+        "type": "object",
+        "properties": {
+            "u_mps": {**_NUM, "description": "surge [m/s]"},
+            "v_mps": {**_NUM, "description": "sway, + starboard [m/s]"},
+            "w_mps": {**_NUM, "description": "heave, + down [m/s]"},
+            "r_radps": {**_NUM, "description": "yaw rate, + clockwise from above [rad/s]"},
+        },
+        "required": ["u_mps", "v_mps", "w_mps", "r_radps"],
     },
     "auvcover.Event": {
         "title": "auvcover.Event",
@@ -177,6 +193,7 @@ CHANNELS: dict[str, ChannelSpec] = {
     PLAN: _proto(PLAN, fm.SceneUpdate),
     ERRORS: _json(ERRORS, "auvcover.Errors"),
     STATE: _json(STATE, "auvcover.State"),
+    SETPOINT: _json(SETPOINT, "auvcover.Setpoint"),
     EVENTS: _json(EVENTS, "auvcover.Event"),
     META: _json(META, META_SCHEMA_NAME),
 }

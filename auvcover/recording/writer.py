@@ -51,6 +51,7 @@ _NAV_SPEC = reg.CHANNELS[reg.NAV_POSE]
 _TF_SPEC = reg.CHANNELS[reg.TF]
 _ERRORS_SPEC = reg.CHANNELS[reg.ERRORS]
 _STATE_SPEC = reg.CHANNELS[reg.STATE]
+_SETPOINT_SPEC = reg.CHANNELS[reg.SETPOINT]
 _SONAR_SPEC = reg.CHANNELS[reg.SONAR]
 
 
@@ -253,6 +254,13 @@ class Recorder:
         self._write(_TF_SPEC, t, tf.encode())
         self._write(_ERRORS_SPEC, t, _dumps({k: _num(v) for k, v in errors.items()}))
         self._write(_STATE_SPEC, t, _dumps(state))
+
+    def setpoint(self, t: float, nu: np.ndarray) -> None:
+        """The body velocity setpoint (4,) u, v, w [m/s], r [rad/s] flown over the step
+        ending at ``t`` (``/control/setpoint``, rounded like the errors)."""
+        u, v, w, r = (float(x) for x in nu[:4])
+        doc = {"u_mps": _num(u), "v_mps": _num(v), "w_mps": _num(w), "r_radps": _num(r)}
+        self._write(_SETPOINT_SPEC, t, _dumps(doc))
 
     def beams(
         self,
