@@ -44,6 +44,7 @@ import numpy as np
 from ..errors import SimulationError
 from ..mission.schema import Mission, mission_to_mapping
 from ..planning.io import plan_to_mapping
+from ..recording.inputs import InputRecorder
 from ..recording.writer import Recorder
 from ..seeds import component_rngs
 from ..sim.navigation import Navigation
@@ -193,11 +194,9 @@ class StepLoop:
         self.max_range = mission.sonar.max_range_m
         self.mount = (mission.sonar.mount_x_m, mission.sonar.mount_z_m)
         # clocks
-        self.est_period = mission.estimation.update_period_s
         self.log_period = 1.0 / mission.executor.log_rate_hz
         self.cloud_period = mission.executor.map_cloud_period_s
         self.limit_t = math.inf if duration_s is None else float(duration_s)
-        self.next_est = 0.0
         self.next_log = 0.0
         self.next_cloud = self.cloud_period
         self.next_progress = 0.0
@@ -214,8 +213,12 @@ class StepLoop:
         #: the setpoint of the latest step (after the safety filter)
         self.nu_ref = np.zeros(4)
         self.sonar_steps: list[tuple[float, float, Any, Any, Any, Any]] = []
+        #: the recorder when it also logs the stack's inputs (for replay), else None
+        self.inputs = recorder if isinstance(recorder, InputRecorder) else None
         if recorder is not None:
             self.record_header()
+        if self.inputs is not None:
+            self.inputs.nav_input(0.0, self.est_eta)
 
     # -- the loop -------------------------------------------------------------------------
     def fly(self) -> None:
@@ -231,9 +234,7 @@ class StepLoop:
                     break
                 self.step(t, dt)
                 self.k += 1
-                t1 = t + dt
-                if t1 > ex.mission_timeout_s + 10.0 * dt and not ex.finished:
-                    ex.abort(t1, "mission_timeout")
+                self.stack.end_step(t + dt, dt)
         except KeyboardInterrupt:
             # the log stays valid: the abort event goes in, run() closes the recorder
             t = self.t
@@ -274,6 +275,8 @@ class StepLoop:
     def navigation_stage(self, state1: VehicleState, t1: float, dt: float) -> None:
         """The navigation estimate at the step's end."""
         self.est_eta = self.nav.step(state1, self.vehicle.ground_velocity_f, dt, t1)
+        if self.inputs is not None:
+            self.inputs.nav_input(t1, self.est_eta)
 
     def sonar_stage(self, t: float, dt: float, true0: np.ndarray, est0: np.ndarray) -> None:
         """Queue the step's beams (fired by :meth:`flush_sonar`, the map stage)."""
@@ -286,10 +289,13 @@ class StepLoop:
         same beams as step by step) and feed them to the map and the log."""
         if not self.sonar_steps:
             return
+        t_end = self.sonar_steps[-1][0] + self.sonar_steps[-1][1]
         batch = self.sonar.step_many(self.sonar_steps)
         self.sonar_steps.clear()
         if len(batch):
             self.stack.sense(batch)
+            if self.inputs is not None:
+                self.inputs.beams_input(t_end, batch)
             if self.recorder is not None:
                 self.recorder.beams(
                     batch.t,
@@ -302,10 +308,9 @@ class StepLoop:
 
     def estimation_stage(self, t1: float) -> None:
         """Re-estimate the profiles when due (the map gets the pending beams first)."""
-        if t1 < self.next_est - 1e-9:
+        if not self.stack.estimation_due(t1):
             return
         self.flush_sonar()
-        self.next_est += self.est_period
         estimates = self.stack.estimate(t1, self.est_eta)
         if self.recorder is not None and self.ex.state in ("approach", "follow"):
             self.recorder.estimates(t1, estimates)

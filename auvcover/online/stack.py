@@ -44,6 +44,9 @@ class OnlineStack:
             self.executor.plane, mission.offset_m, mission.vehicle, mission.estimation
         )
         self.estimates: dict[str, Any] = {}
+        self._est_period = mission.estimation.update_period_s
+        #: time of the next profile estimate [s]
+        self.next_est = 0.0
 
     @property
     def reset_due(self) -> bool:
@@ -66,7 +69,21 @@ class OnlineStack:
         """Map stage: insert beams (each placed with its own estimated pose)."""
         self.local_map.insert(batch)
 
+    def estimation_due(self, t: float) -> bool:
+        """The profiles are due for re-estimation at ``t`` (every
+        ``estimation.update_period_s``): insert the beams fired before it, then call
+        :meth:`estimate`."""
+        return t >= self.next_est - 1e-9
+
     def estimate(self, t: float, est_eta: np.ndarray) -> dict[str, Any]:
         """Estimation stage: re-estimate the regions' profiles from the map at ``t``."""
+        self.next_est += self._est_period
         self.estimates = self.estimator.update(self.local_map, est_eta, t)
         return self.estimates
+
+    def end_step(self, t1: float, dt: float) -> None:
+        """After the step ending at ``t1``: abort on the mission timeout (with ten steps'
+        grace, so a mission finishing on its last step is not aborted)."""
+        ex = self.executor
+        if t1 > ex.mission_timeout_s + 10.0 * dt and not ex.finished:
+            ex.abort(t1, "mission_timeout")

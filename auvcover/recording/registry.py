@@ -30,6 +30,8 @@ __all__ = [
     "ERRORS",
     "STATE",
     "SETPOINT",
+    "INPUT_NAV",
+    "INPUT_BEAMS",
     "EVENTS",
     "META",
     "estimation_topic",
@@ -53,6 +55,10 @@ ERRORS = "/errors"
 STATE = "/state"
 #: the body velocity setpoint the vehicle flew (executor, then safety filter)
 SETPOINT = "/control/setpoint"
+#: what the on-line stack was fed, at full precision (only in logs written with
+#: ``InputRecorder``, for replay): the navigation estimate after every step, the beam batches
+INPUT_NAV = "/online/nav"
+INPUT_BEAMS = "/online/beams"
 EVENTS = "/events"
 META = "/meta"
 _ESTIMATION_PREFIX = "/estimation/"
@@ -127,6 +133,39 @@ _JSON_SCHEMAS: dict[str, dict[str, Any]] = {
         },
         "required": ["u_mps", "v_mps", "w_mps", "r_radps"],
     },
+    "auvcover.NavInput": {
+        "title": "auvcover.NavInput",
+        "description": "Navigation estimate fed to the on-line stack at the stamp, full precision",
+        "type": "object",
+        "properties": {
+            "eta": {
+                "type": "array",
+                "items": {"type": "number"},
+                "description": "north, east, depth [m], heading [rad]",
+            }
+        },
+        "required": ["eta"],
+    },
+    "auvcover.BeamsInput": {
+        "title": "auvcover.BeamsInput",
+        "description": "A batch of sonar beams fed to the local map, full precision; 'at' is "
+        "the end of the last step it holds beams of",
+        "type": "object",
+        "properties": {
+            "at": {"type": "number", "description": "[s]"},
+            "t": {"type": "array", "items": {"type": "number"}, "description": "beam times [s]"},
+            "bearing_rad": {"type": "array", "items": {"type": "number"}},
+            "range_m": {"type": "array", "items": _NUM, "description": "null: no return"},
+            "est_pose": {
+                "type": "array",
+                "items": {"type": "array", "items": {"type": "number"}},
+                "description": "navigation pose at each beam: north, east, depth [m], heading [rad]",
+            },
+            "plane": {"enum": ["horizontal", "vertical"]},
+            "mount_m": {"type": "array", "items": {"type": "number"}},
+        },
+        "required": ["at", "t", "bearing_rad", "range_m", "est_pose", "plane", "mount_m"],
+    },
     "auvcover.Event": {
         "title": "auvcover.Event",
         "type": "object",
@@ -194,6 +233,8 @@ CHANNELS: dict[str, ChannelSpec] = {
     ERRORS: _json(ERRORS, "auvcover.Errors"),
     STATE: _json(STATE, "auvcover.State"),
     SETPOINT: _json(SETPOINT, "auvcover.Setpoint"),
+    INPUT_NAV: _json(INPUT_NAV, "auvcover.NavInput"),
+    INPUT_BEAMS: _json(INPUT_BEAMS, "auvcover.BeamsInput"),
     EVENTS: _json(EVENTS, "auvcover.Event"),
     META: _json(META, META_SCHEMA_NAME),
 }

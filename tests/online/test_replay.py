@@ -1,0 +1,52 @@
+"""The on-line stack driven without the simulator: the beams and navigation recorded in a
+log, fed back through a fresh stack, give the setpoints the log recorded (issue 16)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from auvcover.errors import RecordingError
+from auvcover.mission.schema import load_mission
+from auvcover.online import run
+from auvcover.online.replay import replay_log
+from auvcover.recording import Recorder, read_log
+from auvcover.recording.inputs import InputRecorder
+
+
+def _fly(repo, name: str, duration_s: float, path):
+    m = load_mission(repo / "missions" / f"{name}.yaml")
+    run(m, InputRecorder(path), duration_s=duration_s)
+    return m, read_log(path)
+
+
+def test_pier_replays_to_the_recorded_setpoints(repo, tmp_path):
+    path = tmp_path / "pier.mcap"
+    _m, log = _fly(repo, "pier", 60.0, path)
+    assert not [e for e in log.events if e.kind == "near_miss"]
+    assert {"dive", "approach", "follow"} <= set(log.state)  # beams, estimates, followers
+    r = replay_log(path)
+    assert r.steps == 600 and len(r.t_s) == 301  # 10 Hz steps; setpoints at 0.1 s, then 5 Hz
+    np.testing.assert_array_equal(r.replayed, r.recorded)
+    # the setpoints are the follower's, not a hover: surge, sway and yaw rate all move
+    assert (np.ptp(r.recorded, axis=0)[[0, 1, 3]] > 0.05).all()
+
+
+def test_the_legacy_back_off_is_the_only_difference(repo, tmp_path):
+    # c_object has a near miss at 100.6 s: the true-clearance back-off (an oracle, not part
+    # of the stack) overrides the setpoint for back_off_s; before and after, the replay agrees
+    path = tmp_path / "c_object.mcap"
+    m, log = _fly(repo, "c_object", 110.0, path)
+    near = [e.t for e in log.events if e.kind == "near_miss"]
+    assert len(near) == 1
+    r = replay_log(path)
+    differ = (r.replayed != r.recorded).any(axis=1)
+    backing = (r.t_s > near[0]) & (r.t_s <= near[0] + m.executor.back_off_s + 1e-6)
+    assert differ.sum() == 5 and (differ == backing).all()
+
+
+def test_a_log_without_inputs_is_refused(repo, tmp_path):
+    path = tmp_path / "plain.mcap"
+    run(load_mission(repo / "missions" / "pool.yaml"), Recorder(path), duration_s=2.0)
+    with pytest.raises(RecordingError, match="no recorded on-line inputs"):
+        replay_log(path)
