@@ -346,3 +346,24 @@ def test_run_records_the_prior_beside_the_truth(tmp_path):
     assert truth is not None and prior is not None
     # the prior is the truth shifted 3 m east and 1 m down (both meshed from the same grid)
     assert np.allclose(prior.bounds - truth.bounds, [[0.0, 3.0, 1.0], [0.0, 3.0, 1.0]], atol=1e-4)
+
+
+def test_the_plan_takes_its_speeds_from_the_mission(tmp_path):
+    # planning imports neither control nor the vehicle: plan_file passes the mission's speeds
+    from auvcover.control.config import HorizontalConfig
+    from auvcover.planning import PlanParams
+    from auvcover.vehicle import VehicleConfig
+
+    assert PlanParams().speed_mps == HorizontalConfig().sway_speed_mps
+    assert PlanParams().transit_speed_mps == VehicleConfig().transit_speed_mps
+    args = ["plan", str(REPO / "bathymetry" / "seamount.xyz"), "--levels-m", "33", "--quiet"]
+    res = CliRunner().invoke(app, [*args, "-o", str(tmp_path / "a.yaml")])
+    assert res.exit_code == 0, res.output
+    slow = ["--set", "control.horizontal.sway_speed_mps=0.15"]
+    slow += ["--set", "vehicle.transit_speed_mps=0.25"]
+    res = CliRunner().invoke(app, [*args, "-o", str(tmp_path / "b.yaml"), *slow])
+    assert res.exit_code == 0, res.output
+    a, b = load_mission(tmp_path / "a.yaml").plan, load_mission(tmp_path / "b.yaml").plan
+    assert (b.params.speed_mps, b.params.transit_speed_mps) == (0.15, 0.25)
+    assert a.estimated_duration_s > 100.0
+    assert b.estimated_duration_s == pytest.approx(2.0 * a.estimated_duration_s, abs=0.2)
