@@ -99,6 +99,16 @@ class SafetyConfig:
         "drift against it): the prior's surface is kept vehicle.safety_margin_m + this away",
         ge=0.0,
     )
+    prior_max_misfit_m: float = field(
+        0.5,
+        doc="the prior counts only while it agrees with the bottom-looking beams' ranges to "
+        "within this (median, low-passed): a shifted or coarse prior would stop the vehicle "
+        "where there is no rock",
+        ge=0.0,
+    )
+    prior_misfit_pings: int = field(
+        10, doc="pings over which the prior's misfit is low-passed", ge=1
+    )
     reaction_s: float = field(
         0.5,
         doc="latency counted before braking begins, besides the velocity loop's time constant",

@@ -42,7 +42,7 @@ import octomap
 
 from ..errors import OutputError
 from ..fileio import atomic_path
-from ..sim.sonar import SonarBatch
+from ..sensors import SonarBatch
 from .config import MappingConfig
 
 __all__ = ["LocalMap"]
@@ -464,9 +464,10 @@ class LocalMap:
         """Occupancy probability of the cells at ``points`` (k, 3) NED [m]; 0.5 where unknown.
 
         One tree look-up per point (~1 µs): for the few cells near the hull the safety filter
-        weighs (a cell hit once reads 0.7, twice 0.84 with the default sensor model).
+        weighs (a cell hit once reads 0.7, twice 0.84 with the default sensor model). Like
+        :meth:`cells_in_box` it reads the tree as it is (beams of an unfinished sub-sector
+        are not in it yet).
         """
-        self.flush()
         out = np.full(len(points), 0.5)
         for i, p in enumerate(np.asarray(points, dtype=float)):
             node = self.tree.search(p)

@@ -21,19 +21,14 @@ import yaml
 from ..config import field, from_mapping, to_mapping
 from ..control.config import ControlConfig
 from ..control.safety import SafetyConfig
+from ..environment import CurrentConfig, WorldConfig
 from ..errors import MissionError
 from ..estimation.config import EstimationConfig
 from ..mapping.config import MappingConfig
 from ..planning.io import plan_from_mapping, plan_to_mapping
 from ..planning.types import CoveragePlan
-from ..sim.config import (
-    AltimeterConfig,
-    CurrentConfig,
-    NavigationConfig,
-    SonarConfig,
-    VehicleConfig,
-    WorldConfig,
-)
+from ..sensors import AltimeterConfig, NavigationConfig, SonarConfig
+from ..vehicle import VehicleConfig
 
 __all__ = [
     "SCHEMA",

@@ -9,7 +9,6 @@ the report then has no coverage section, and says why.
 
 from __future__ import annotations
 
-import io
 import logging
 import os
 from pathlib import Path
@@ -19,7 +18,8 @@ import numpy as np
 import trimesh
 
 from ..config import from_mapping
-from ..errors import AuvcoverError, ReportError
+from ..errors import AuvcoverError, RecordingError, ReportError
+from ..recording.scene import mesh_from_glb, scene_mesh
 from ..recording.types import MissionLog
 
 __all__ = ["mesh_from_glb", "embedded_world_mesh", "load_world_mesh", "world_mesh_for_log"]
@@ -27,35 +27,24 @@ __all__ = ["mesh_from_glb", "embedded_world_mesh", "load_world_mesh", "world_mes
 log = logging.getLogger(__name__)
 
 
-def mesh_from_glb(data: bytes) -> trimesh.Trimesh:
-    """One mesh (node transforms applied) from glTF binary bytes."""
-    loaded = trimesh.load(io.BytesIO(bytes(data)), file_type="glb", force="mesh", process=False)
-    if not isinstance(loaded, trimesh.Trimesh) or not len(loaded.faces):
-        raise ReportError("the log's world mesh is empty")
-    return loaded
-
-
 def embedded_world_mesh(
     path: str | os.PathLike[str], topic: str | None = None
 ) -> trimesh.Trimesh | None:
     """The world mesh recorded in the log (``topic``: ``/world/prior`` for the degraded prior
     the plan was made on), or None if the log has none."""
-    from ..recording import iter_log_messages
     from ..recording import registry as reg
 
-    for _topic, _ns, msg in iter_log_messages(path, [topic or reg.WORLD_MESH]):
-        for ent in getattr(msg, "entities", []):
-            for model in getattr(ent, "models", []):
-                if model.data:
-                    return mesh_from_glb(model.data)
-    return None
+    try:
+        return scene_mesh(path, topic or reg.WORLD_MESH)
+    except RecordingError as exc:
+        raise ReportError(exc.message, where=exc.where, hint=exc.hint) from None
 
 
 def load_world_mesh(
     source: str, base_dir: Path, world: dict[str, Any] | None = None
 ) -> trimesh.Trimesh:
     """Load a true world like a mission does (``source`` a path or ``builtin:NAME``)."""
-    from ..sim.config import WorldConfig
+    from ..environment import WorldConfig
     from ..sim.world import load_world
 
     data = dict(world or {})

@@ -15,41 +15,13 @@ so the same seed gives the same readings.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
-from .config import AltimeterConfig
+from ..sensors import AltimeterConfig, AltimeterReading
 from .world import World
 
-__all__ = ["AltimeterReading", "Altimeter", "beam_directions"]
-
-
-@dataclass(frozen=True)
-class AltimeterReading:
-    """One ping of the bottom-looking beams.
-
-    Attributes
-    ----------
-    t : float
-        Ping time [s].
-    range_m : (k,) float
-        Range along each beam from the sensor [m]; NaN = no return.
-    dirs_body : (k, 3) float
-        Unit beam directions in the body frame (x fwd, y stbd, z down).
-    mount_m : (3,) float
-        Sensor position in the body frame [m].
-    """
-
-    t: float
-    range_m: np.ndarray
-    dirs_body: np.ndarray
-    mount_m: np.ndarray
-
-    def points_body(self) -> np.ndarray:
-        """(j, 3) float: the returns in the body frame [m] (beams without return left out)."""
-        ok = np.isfinite(self.range_m)
-        return self.mount_m + self.dirs_body[ok] * self.range_m[ok, None]
+__all__ = ["Altimeter", "beam_directions"]
 
 
 def beam_directions(n_beams: int, beam_angle_deg: float) -> np.ndarray:

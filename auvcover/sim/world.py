@@ -18,9 +18,9 @@ import trimesh
 
 from ..angles import sphere_directions
 from ..bathymetry.core import Bathymetry
+from ..environment import WorldConfig
 from ..errors import MissingExtraError, SimulationError
 from ..raycast import MeshRayCaster
-from .config import WorldConfig
 
 __all__ = ["World", "load_world", "sphere_directions"]
 

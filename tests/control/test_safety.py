@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from auvcover.control.safety import SOURCES, Evidence, SafetyConfig, SafetyFilter, stop_speed
-from auvcover.sim.config import CurrentConfig, VehicleConfig
+from auvcover.environment import CurrentConfig
 from auvcover.sim.vehicle import Vehicle, VehicleState
+from auvcover.vehicle import VehicleConfig
 
 DT = 0.1
 STILL = CurrentConfig(north_mps=0.0, east_mps=0.0, gust_mps=0.0)

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
+from auvcover import online
 from auvcover.mission.schema import apply_overrides, load_mission
-from auvcover.sim import runner
 from auvcover.sim.vehicle import Vehicle
 from auvcover.sim.world import World
 
@@ -37,7 +37,7 @@ def _commands(monkeypatch, *, blind_scoring: bool) -> tuple[np.ndarray, object]:
         if blind_scoring:
             mp.setattr(World, "clearance", lambda self, eta, size: float("nan"))
             mp.setattr(World, "following_distance", lambda self, eta, plane, r: float("nan"))
-        res = runner.run(m, None, duration_s=150.0)
+        res = online.run(m, None, duration_s=150.0)
     return np.array(sent), res
 
 

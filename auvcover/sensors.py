@@ -1,100 +1,22 @@
-"""Mission sections owned by the simulator: ``world``, ``vehicle``, ``current``,
-``navigation``, ``sonar``. Every default of these lives here, once."""
+"""The sensors' descriptions and the data they deliver: the sonar (``sonar`` section), the
+navigation sensors (``navigation`` section) and the DVL's bottom-looking beams
+(``altimeter`` section), the beam batches the map consumes and the altimeter's pings the
+safety filter consumes.
+
+A real vehicle has these sensors and delivers the same data, so this module is neutral: the
+simulator produces :class:`SonarBatch`, the map consumes it, and neither imports the other.
+"""
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
-from ..config import field
+import numpy as np
 
-__all__ = [
-    "PriorConfig",
-    "WorldConfig",
-    "VehicleConfig",
-    "CurrentConfig",
-    "NavigationConfig",
-    "SonarConfig",
-    "AltimeterConfig",
-]
+from .config import field
 
-
-@dataclass(frozen=True)
-class PriorConfig:
-    """How the prior used for planning differs from the true world (paper: inaccurate prior)."""
-
-    coarsen_m: float = field(0.0, doc="resample the prior to this cell size; 0 keeps it", ge=0.0)
-    offset_n_m: float = field(0.0, doc="prior shifted north by this much")
-    offset_e_m: float = field(0.0, doc="prior shifted east by this much")
-    offset_d_m: float = field(0.0, doc="prior shifted down by this much")
-    noise_m: float = field(0.0, doc="std of Gaussian depth noise added to the prior", ge=0.0)
-
-    @property
-    def exact(self) -> bool:
-        """The prior is the truth itself (no degradation asked)."""
-        return self == PriorConfig()
-
-
-@dataclass(frozen=True)
-class WorldConfig:
-    """The true world the simulator ray-casts against."""
-
-    source: str = field(
-        "builtin:seamount",
-        doc="bathymetry or mesh file (relative to the mission file), or builtin:seamount|pool|c_object|pier",
-    )
-    z_is_depth: bool = field(False, doc="the world file's z is depth (positive down)")
-    file_frame: str = field(
-        "enu", doc="axes of the file: enu (x east, y north) or ned", choices=("enu", "ned")
-    )
-    prior: PriorConfig = field(default_factory=PriorConfig, doc="prior degradation")
-    clearance_rays: int = field(
-        256, doc="rays from the hull centre sampling the hull-to-world clearance", ge=6
-    )
-    clearance_search_m: float = field(
-        5.0,
-        doc="clearance is searched this far beyond the hull; farther reports this value",
-        gt=0.0,
-    )
-    following_rays: int = field(
-        37,
-        doc="rays of the true-distance fan over ±90° (the vertical full circle uses twice as many)",
-        ge=3,
-    )
-
-
-@dataclass(frozen=True)
-class VehicleConfig:
-    """GIRONA 500-like hovering vehicle, 4 DOF (surge, sway, heave, yaw)."""
-
-    length_m: float = field(1.5, doc="hull length (x)", gt=0.0)
-    width_m: float = field(1.0, doc="hull width (y)", gt=0.0)
-    height_m: float = field(1.0, doc="hull height (z)", gt=0.0)
-    max_surge_mps: float = field(1.0, doc="surge speed limit", gt=0.0)
-    max_sway_mps: float = field(0.5, doc="sway speed limit", gt=0.0)
-    max_heave_mps: float = field(0.5, doc="heave speed limit", gt=0.0)
-    max_yaw_rate_degps: float = field(30.0, doc="yaw rate limit", gt=0.0)
-    max_accel_mps2: float = field(0.3, doc="linear acceleration limit", gt=0.0)
-    max_yaw_accel_degps2: float = field(30.0, doc="yaw acceleration limit", gt=0.0)
-    surge_tau_s: float = field(1.0, doc="first-order time constant of surge response", gt=0.0)
-    sway_tau_s: float = field(1.2, doc="first-order time constant of sway response", gt=0.0)
-    heave_tau_s: float = field(1.0, doc="first-order time constant of heave response", gt=0.0)
-    yaw_tau_s: float = field(0.8, doc="first-order time constant of yaw-rate response", gt=0.0)
-    transit_speed_mps: float = field(0.5, doc="speed used for dive, transit and surfacing", gt=0.0)
-    safety_margin_m: float = field(
-        0.5,
-        doc="true clearance below which a near-miss is logged and the vehicle backs off",
-        ge=0.0,
-    )
-
-
-@dataclass(frozen=True)
-class CurrentConfig:
-    """Water current, NED: a constant part plus a slowly varying, seeded part."""
-
-    north_mps: float = field(0.05, doc="constant current, north component")
-    east_mps: float = field(0.03, doc="constant current, east component")
-    gust_mps: float = field(0.03, doc="amplitude of the slowly varying part", ge=0.0)
-    gust_period_s: float = field(120.0, doc="time scale of the slowly varying part", gt=0.0)
+__all__ = ["SonarConfig", "NavigationConfig", "AltimeterConfig", "SonarBatch", "AltimeterReading"]
 
 
 @dataclass(frozen=True)
@@ -156,12 +78,47 @@ class SonarConfig:
     mount_z_m: float = field(0.0, doc="sensor position below the vehicle origin (negative: above)")
 
     def validate(self, where: str) -> None:
-        from ..errors import MissionError
+        from .errors import MissionError
 
         if self.min_range_m >= self.max_range_m:
             raise MissionError(
                 "min_range_m must be smaller than max_range_m", where=f"{where}.min_range_m"
             )
+
+
+@dataclass(frozen=True)
+class SonarBatch:
+    """Sonar beams, each with its own firing time and pose (one step's or several steps' worth).
+
+    Attributes
+    ----------
+    t : (k,) float
+        Beam times [s].
+    bearing_rad : (k,) float
+        Bearing in the scan plane [rad]; 0 = ahead; horizontal: + starboard; vertical: + down.
+    range_m : (k,) float
+        Range along the beam axis from the sensor [m]; NaN = no return.
+    true_pose : (k, 4) float
+        True vehicle pose n, e, d [m], psi [rad] at firing (the simulator's ground truth, for
+        scoring only; a real vehicle has none and passes ``est_pose`` or NaN).
+    est_pose : (k, 4) float
+        Navigation estimate at firing: what the map uses.
+    plane : str
+        ``"horizontal"`` or ``"vertical"``.
+    mount_m : (3,) float
+        Sensor position in the body frame (x fwd, y stbd, z down) [m].
+    """
+
+    t: np.ndarray
+    bearing_rad: np.ndarray
+    range_m: np.ndarray
+    true_pose: np.ndarray
+    est_pose: np.ndarray
+    plane: str
+    mount_m: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
 
 
 @dataclass(frozen=True)
@@ -182,3 +139,30 @@ class AltimeterConfig:
     mount_z_m: float = field(
         0.5, doc="sensor position below the vehicle origin (the hull's bottom)"
     )
+
+
+@dataclass(frozen=True)
+class AltimeterReading:
+    """One ping of the bottom-looking beams.
+
+    Attributes
+    ----------
+    t : float
+        Ping time [s].
+    range_m : (k,) float
+        Range along each beam from the sensor [m]; NaN = no return.
+    dirs_body : (k, 3) float
+        Unit beam directions in the body frame (x fwd, y stbd, z down).
+    mount_m : (3,) float
+        Sensor position in the body frame [m].
+    """
+
+    t: float
+    range_m: np.ndarray
+    dirs_body: np.ndarray
+    mount_m: np.ndarray
+
+    def points_body(self) -> np.ndarray:
+        """(j, 3) float: the returns in the body frame [m] (beams without return left out)."""
+        ok = np.isfinite(self.range_m)
+        return self.mount_m + self.dirs_body[ok] * self.range_m[ok, None]
