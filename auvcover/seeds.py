@@ -11,7 +11,8 @@ import numpy as np
 
 __all__ = ["COMPONENTS", "component_rngs"]
 
-COMPONENTS = ("world", "vehicle", "navigation", "sonar")
+#: appending keeps the earlier components' streams (SeedSequence children are indexed)
+COMPONENTS = ("world", "vehicle", "navigation", "sonar", "altimeter")
 
 
 def component_rngs(seed: int) -> dict[str, np.random.Generator]:

@@ -1,5 +1,7 @@
-"""The sensors' descriptions and the data they deliver: the sonar (``sonar`` section) and
-the navigation sensors (``navigation`` section), and the beam batches the map consumes.
+"""The sensors' descriptions and the data they deliver: the sonar (``sonar`` section), the
+navigation sensors (``navigation`` section) and the DVL's bottom-looking beams
+(``altimeter`` section), the beam batches the map consumes and the altimeter's pings the
+safety filter consumes.
 
 A real vehicle has these sensors and delivers the same data, so this module is neutral: the
 simulator produces :class:`SonarBatch`, the map consumes it, and neither imports the other.
@@ -14,7 +16,7 @@ import numpy as np
 
 from .config import field
 
-__all__ = ["SonarConfig", "NavigationConfig", "SonarBatch"]
+__all__ = ["SonarConfig", "NavigationConfig", "AltimeterConfig", "SonarBatch", "AltimeterReading"]
 
 
 @dataclass(frozen=True)
@@ -117,3 +119,50 @@ class SonarBatch:
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
+
+
+@dataclass(frozen=True)
+class AltimeterConfig:
+    """The DVL's bottom-track beams as a bottom-looking range sensor (RDI Janus layout)."""
+
+    enabled: bool = field(True, doc="the vehicle has the bottom-looking beams")
+    beams: int = field(
+        4, doc="number of beams, evenly spaced in azimuth from 45° off the bow", ge=1
+    )
+    beam_angle_deg: float = field(30.0, doc="beam angle off the vertical", ge=0.0, lt=90.0)
+    rate_hz: float = field(5.0, doc="ping rate", gt=0.0)
+    min_range_m: float = field(0.3, doc="blanking range", ge=0.0)
+    max_range_m: float = field(30.0, doc="bottom-track range", gt=0.0)
+    range_noise_m: float = field(0.02, doc="range noise std", ge=0.0)
+    dropout_prob: float = field(0.05, doc="probability that a beam has no return", ge=0.0, le=1.0)
+    mount_x_m: float = field(0.0, doc="sensor position ahead of the vehicle origin")
+    mount_z_m: float = field(
+        0.5, doc="sensor position below the vehicle origin (the hull's bottom)"
+    )
+
+
+@dataclass(frozen=True)
+class AltimeterReading:
+    """One ping of the bottom-looking beams.
+
+    Attributes
+    ----------
+    t : float
+        Ping time [s].
+    range_m : (k,) float
+        Range along each beam from the sensor [m]; NaN = no return.
+    dirs_body : (k, 3) float
+        Unit beam directions in the body frame (x fwd, y stbd, z down).
+    mount_m : (3,) float
+        Sensor position in the body frame [m].
+    """
+
+    t: float
+    range_m: np.ndarray
+    dirs_body: np.ndarray
+    mount_m: np.ndarray
+
+    def points_body(self) -> np.ndarray:
+        """(j, 3) float: the returns in the body frame [m] (beams without return left out)."""
+        ok = np.isfinite(self.range_m)
+        return self.mount_m + self.dirs_body[ok] * self.range_m[ok, None]

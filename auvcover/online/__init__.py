@@ -2,11 +2,12 @@
 control and the recording (paper §6.1).
 
 - :mod:`.stack`: :class:`OnlineStack`, what runs on the vehicle (executor, local map,
-  profile estimator), fed only with navigation estimates and sonar beams;
+  profile estimator, safety filter), fed only with navigation estimates, DVL velocities,
+  sonar beams, bottom-looking pings and the prior;
+- :mod:`.evidence`: the obstacle points the safety filter keeps the hull clear of;
 - :mod:`.loop`: :func:`run`, the step loop written as the paper's stages, with the
   simulator feeding the stack;
-- :mod:`.backoff`: the legacy true-clearance back-off (the safety-filter stage until the
-  sensor-based filter of issue 13 replaces it).
+- :mod:`.replay`: a log's recorded inputs fed back through a fresh stack.
 """
 
 from .loop import StepLoop, run

@@ -7,12 +7,13 @@ Each step of ``dt`` (``executor.dt_s``) runs these stages, in the paper's order:
 1. **executor**: the latest navigation estimate and profile estimates give a velocity
    setpoint (behaviours → low-level merge with limits); a map reset the executor asked for
    comes first;
-2. **safety filter**: may override the setpoint (today the legacy true-clearance back-off,
-   :mod:`.backoff`, to be replaced by the sensor-based filter of issue 13);
+2. **safety filter**: the setpoint is limited so that the hull stays clear of what the
+   vehicle knows is there (its map, the DVL's bottom-looking pings, the prior it planned on;
+   :mod:`auvcover.control.safety`); it never reads the true world;
 3. **vehicle**: the dynamics (+ water current) advance the truth;
 4. **navigation**: the estimate is updated from the truth (sensor models);
 5. **sonar**: the beams of the step are fired against the true world, each stamped with the
-   true and estimated pose at its own time;
+   true and estimated pose at its own time; the DVL's bottom-looking beams ping when due;
 6. **map**: the beams go into the local map with the estimated per-beam poses.
    Stages 5-6 are deferred until something reads the map (the next profile estimate, map
    cloud or map reset, at most ``_SONAR_BATCH_STEPS`` steps): the beams of the steps since
@@ -23,6 +24,7 @@ Each step of ``dt`` (``executor.dt_s``) runs these stages, in the paper's order:
 7. **estimation**: every ``estimation.update_period_s`` the regions' profiles are
    re-estimated;
 8. **scoring**: the true hull clearance is checked when due (:mod:`auvcover.sim.scoring`);
+   it only scores (near misses, collisions, minimum clearance);
 9. **recording**: telemetry (with the setpoint flown) at ``executor.log_rate_hz``, beams, estimates at the update rate,
    occupied cells every ``executor.map_cloud_period_s`` and events.
 
@@ -47,12 +49,12 @@ from ..planning.io import plan_to_mapping
 from ..recording.inputs import InputRecorder
 from ..recording.writer import Recorder
 from ..seeds import component_rngs
+from ..sim.altimeter import Altimeter
 from ..sim.navigation import Navigation
 from ..sim.scoring import ClearanceMonitor
 from ..sim.sonar import Sonar
 from ..sim.vehicle import Vehicle, VehicleState
 from ..sim.world import World, load_world
-from .backoff import LegacyBackoff
 from .result import MissionResult, Progress
 from .stack import OnlineStack
 
@@ -170,8 +172,9 @@ class StepLoop:
         self.seed = seed
         self.world = world
         self.progress = progress
-        # on-line stack (what runs on the vehicle)
-        self.stack = OnlineStack(mission)
+        # on-line stack (what runs on the vehicle): the prior it planned on is on board
+        prior = world.prior_mesh() if mission.safety.enabled else None
+        self.stack = OnlineStack(mission, prior_mesh=prior)
         ex = self.ex = self.stack.executor
         self.plane = ex.plane
         self.dt = mission.executor.dt_s
@@ -183,14 +186,8 @@ class StepLoop:
         self.nav = Navigation(mission.navigation, rngs["navigation"], eta0)
         self.sonar = Sonar(mission.sonar, world, rngs["sonar"])
         self.sonar.set_plane(self.plane)
-        v = mission.vehicle
-        self.scoring = ClearanceMonitor(v, mission.current, world)
-        self.safety_filter = LegacyBackoff(
-            world,
-            (v.length_m, v.width_m, v.height_m),
-            v.transit_speed_mps,
-            mission.executor.back_off_s,
-        )
+        self.altimeter = Altimeter(mission.altimeter, world, rngs["altimeter"])
+        self.scoring = ClearanceMonitor(mission.vehicle, mission.current, world)
         self.max_range = mission.sonar.max_range_m
         self.mount = (mission.sonar.mount_x_m, mission.sonar.mount_z_m)
         # clocks
@@ -218,7 +215,7 @@ class StepLoop:
         if recorder is not None:
             self.record_header()
         if self.inputs is not None:
-            self.inputs.nav_input(0.0, self.est_eta)
+            self.inputs.nav_input(0.0, self.est_eta, self.nav.nu)
 
     # -- the loop -------------------------------------------------------------------------
     def fly(self) -> None:
@@ -248,7 +245,7 @@ class StepLoop:
     def step(self, t: float, dt: float) -> None:
         """One step [t, t + dt), stage by stage."""
         nu_ref = self.executor_stage(t, dt)
-        nu_ref = self.nu_ref = self.safety_filter(t, nu_ref, self.true_eta)
+        nu_ref = self.nu_ref = self.safety_stage(t, nu_ref)
         true0, est0 = self.true_eta, self.est_eta
         state1 = self.vehicle_stage(nu_ref, t, dt)
         self.navigation_stage(state1, t + dt, dt)
@@ -266,6 +263,11 @@ class StepLoop:
             self.stack.reset_map()
         return self.stack.command(t, dt, self.est_eta)
 
+    def safety_stage(self, t: float, nu_ref: np.ndarray) -> np.ndarray:
+        """The setpoint made safe from the vehicle's own knowledge (navigation, DVL, map,
+        pings, prior)."""
+        return self.stack.guard(t, nu_ref, self.est_eta, self.nav.nu)
+
     def vehicle_stage(self, nu_ref: np.ndarray, t: float, dt: float) -> VehicleState:
         """The true vehicle under ``nu_ref`` over the step."""
         state1 = self.vehicle.step(nu_ref, dt, t)
@@ -276,13 +278,19 @@ class StepLoop:
         """The navigation estimate at the step's end."""
         self.est_eta = self.nav.step(state1, self.vehicle.ground_velocity_f, dt, t1)
         if self.inputs is not None:
-            self.inputs.nav_input(t1, self.est_eta)
+            self.inputs.nav_input(t1, self.est_eta, self.nav.nu)
 
     def sonar_stage(self, t: float, dt: float, true0: np.ndarray, est0: np.ndarray) -> None:
         """Queue the step's beams (fired by :meth:`flush_sonar`, the map stage)."""
         self.sonar_steps.append((t, dt, true0, self.true_eta, est0, self.est_eta))
         if len(self.sonar_steps) >= _SONAR_BATCH_STEPS:
             self.flush_sonar()
+        t1 = t + dt
+        if self.altimeter.due(t1):
+            ping = self.altimeter.ping(t1, self.true_eta)
+            self.stack.sense_altimeter(ping, self.est_eta)
+            if self.inputs is not None:
+                self.inputs.altimeter_input(ping)
 
     def flush_sonar(self) -> None:
         """Map stage: fire the beams of the steps since the last flush (one Embree call; the
@@ -316,16 +324,12 @@ class StepLoop:
             self.recorder.estimates(t1, estimates)
 
     def scoring_stage(self, t1: float, state1: VehicleState) -> None:
-        """The true clearance when due; contact starts (or renews) the legacy back-off."""
+        """The true clearance when due (near-miss and collision events): scoring only."""
         if t1 < self.scoring.next_check:
             return
         vn, ve, vd = self.vehicle.ground_velocity_f
         speed = math.sqrt(vn * vn + ve * ve + vd * vd)
-        backoff = self.safety_filter
-        outcome = self.scoring.check(
-            t1, self.true_eta, speed, float(state1.nu[3]), self.events, backoff.active(t1)
-        )
-        backoff.react(t1, self.true_eta, outcome)
+        self.scoring.check(t1, self.true_eta, speed, float(state1.nu[3]), self.events)
 
     def recording_stage(self, t1: float) -> None:
         """Telemetry and following errors at the log rate, map cloud, events, progress."""
@@ -398,7 +402,7 @@ class StepLoop:
                     "clearance_m": self.scoring.clearance,
                 },
                 {
-                    "behaviour": ex.behaviour,
+                    "behaviour": self.stack.behaviour,
                     "state": ex.state,
                     "loop": ex.loop_index,
                     "lap": ex.lap,

@@ -2,15 +2,15 @@
 plugs into.
 
 A log written with :class:`~auvcover.recording.inputs.InputRecorder` holds what the stack
-was fed (the navigation estimate after every step, every beam batch the map got, at full
-precision) beside the setpoints it commanded (``/control/setpoint``). :func:`replay_log`
-builds a fresh :class:`~auvcover.online.stack.OnlineStack` from the log's mission, feeds it
-those inputs on the same schedule as the step loop (beams before each map read: a map
-reset, a profile estimate) and collects its setpoints at the recorded stamps.
-
-The safety-filter stage is not replayed: today's legacy back-off reads the true world, so
-the setpoints agree with the log outside back-offs (a log without ``near_miss`` events
-agrees everywhere).
+was fed (the navigation estimate and DVL velocity after every step, every beam batch the map
+got, every ping of the bottom-looking beams, at full precision) beside the setpoints it
+commanded (``/control/setpoint``) and the prior it had on board (``/world/prior``, or
+``/world/mesh`` when the prior is the truth itself). :func:`replay_log` builds a fresh
+:class:`~auvcover.online.stack.OnlineStack` from the log's mission, feeds it those inputs on
+the same schedule as the step loop (beams before each map read: the safety filter at every
+step, a map reset, a profile estimate) and collects its setpoints at the recorded stamps.
+Executor, map, estimator and safety filter are all replayed: nothing of the simulator is
+needed, so the setpoints agree with the log everywhere.
 """
 
 from __future__ import annotations
@@ -26,7 +26,8 @@ from ..errors import RecordingError
 from ..mission.schema import mission_from_mapping
 from ..recording import registry as reg
 from ..recording.reader import iter_log_messages
-from ..sensors import SonarBatch
+from ..recording.scene import scene_mesh
+from ..sensors import AltimeterReading, SonarBatch
 from .stack import OnlineStack
 
 __all__ = ["Replay", "replay_log"]
@@ -70,16 +71,26 @@ def replay_log(path: str | os.PathLike[str]) -> Replay:
 
     Raises :class:`~auvcover.errors.RecordingError` when the log has no recorded inputs.
     """
-    topics = (reg.META, reg.INPUT_NAV, reg.INPUT_BEAMS, reg.SETPOINT)
+    topics = (reg.META, reg.INPUT_NAV, reg.INPUT_BEAMS, reg.INPUT_ALTIMETER, reg.SETPOINT)
     meta: dict | None = None
-    nav: list[tuple[int, list[float]]] = []
+    nav: list[tuple[int, list[float], list[float]]] = []
     beams: list[tuple[float, SonarBatch]] = []
+    pings: list[tuple[float, AltimeterReading]] = []
     setpoints: dict[int, list[float]] = {}
     for topic, t_ns, doc in iter_log_messages(path, topics):
         if topic == reg.META:
             meta = doc
         elif topic == reg.INPUT_NAV:
-            nav.append((t_ns, doc["eta"]))
+            nav.append((t_ns, doc["eta"], doc.get("nu", [0.0] * 4)))
+        elif topic == reg.INPUT_ALTIMETER:
+            rng = [math.nan if r is None else r for r in doc["range_m"]]
+            ping = AltimeterReading(
+                t=float(doc["t"]),
+                range_m=np.array(rng, dtype=float),
+                dirs_body=np.array(doc["dirs_body"], dtype=float).reshape(-1, 3),
+                mount_m=np.array(doc["mount_m"], dtype=float),
+            )
+            pings.append((ping.t, ping))
         elif topic == reg.INPUT_BEAMS:
             beams.append((float(doc["at"]), _batch(doc)))
         else:
@@ -95,8 +106,13 @@ def replay_log(path: str | os.PathLike[str]) -> Replay:
     )
     nav.sort(key=lambda x: x[0])
     beams.sort(key=lambda x: x[0])
-    etas = [np.array(eta, dtype=float) for _, eta in nav]
-    stack = OnlineStack(mission)
+    pings.sort(key=lambda x: x[0])
+    etas = [np.array(eta, dtype=float) for _, eta, _ in nav]
+    nus = [np.array(nu, dtype=float) for _, _, nu in nav]
+    prior = None
+    if mission.safety.enabled:
+        prior = scene_mesh(path, reg.WORLD_PRIOR) or scene_mesh(path, reg.WORLD_MESH)
+    stack = OnlineStack(mission, prior_mesh=prior)
     ex = stack.executor
     dt = float(meta["dt_s"])
     fed = 0
@@ -110,6 +126,7 @@ def replay_log(path: str | os.PathLike[str]) -> Replay:
 
     replayed: dict[int, np.ndarray] = {}
     k = 0
+    pinged = 0
     for k in range(len(etas) - 1):
         t = k * dt
         if ex.finished:
@@ -118,8 +135,13 @@ def replay_log(path: str | os.PathLike[str]) -> Replay:
             feed(t)
             stack.reset_map()
         nu = stack.command(t, dt, etas[k])
+        feed(t)  # the safety filter reads the map as the loop left it
+        nu = stack.guard(t, nu, etas[k], nus[k][:3])
         t1 = t + dt
         replayed[int(round(t1 * _NS))] = nu
+        while pinged < len(pings) and pings[pinged][0] <= t1 + 1e-9:
+            stack.sense_altimeter(pings[pinged][1], etas[k + 1])
+            pinged += 1
         if stack.estimation_due(t1):
             feed(t1)
             stack.estimate(t1, etas[k + 1])

@@ -1,22 +1,27 @@
 """The on-line stack: what runs on the vehicle (paper §6.1). The task executor (behaviours,
-followers, low-level merge), the local map and the profile estimator, fed with navigation
-estimates and sonar beams only: the seam a real vehicle (or a recorded log) plugs into.
+followers, low-level merge), the local map, the profile estimator and the safety filter,
+fed with navigation estimates, sonar beams and the DVL's bottom-looking pings only: the seam
+a real vehicle (or a recorded log) plugs into.
 
 It imports nothing of the simulator: the beams come as :class:`~auvcover.sensors.SonarBatch`,
-the navigation as (4,) poses, and the prior as the mission's plan.
+the pings as :class:`~auvcover.sensors.AltimeterReading`, the navigation as (4,) poses and
+(3,) DVL velocities, and the prior as the mission's plan and the prior mesh.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 
+from ..control.safety import SafetyFilter
 from ..estimation import ProfileEstimator
 from ..mapping import LocalMap
 from ..mission.executor import Executor, make_executor
 from ..mission.schema import Mission
-from ..sensors import SonarBatch
+from ..sensors import AltimeterReading, SonarBatch
+from .evidence import EvidenceGatherer
 
 __all__ = ["OnlineStack"]
 
@@ -27,7 +32,9 @@ class OnlineStack:
     Parameters
     ----------
     mission : validated mission (its plan, ``executor``, ``control``, ``mapping``,
-        ``estimation``, ``vehicle`` and ``sonar`` sections).
+        ``estimation``, ``safety``, ``vehicle`` and ``sonar`` sections).
+    prior_mesh : the prior bathymetry as a mesh in local NED (what the plan was made on), or
+        None: the safety filter then keeps clear of what the vehicle senses only.
 
     Attributes
     ----------
@@ -35,15 +42,32 @@ class OnlineStack:
     local_map : the OctoMap local map.
     estimator : the regions' profile estimator.
     estimates : region name → latest :class:`~auvcover.estimation.ProfileEstimate`.
+    safety : the safety filter (its ``active``, ``reason``, ``min_gap_m``, ``abort_reason``).
+    evidence : the gatherer of the obstacle points it keeps the hull clear of.
     """
 
-    def __init__(self, mission: Mission):
+    def __init__(self, mission: Mission, prior_mesh: Any = None):
         self.executor: Executor = make_executor(mission)
         self.local_map = LocalMap(mission.mapping, max_range_m=mission.sonar.max_range_m)
         self.estimator = ProfileEstimator(
             self.executor.plane, mission.offset_m, mission.vehicle, mission.estimation
         )
         self.estimates: dict[str, Any] = {}
+        v = mission.vehicle
+        self.safety = SafetyFilter(
+            mission.safety,
+            v,
+            follow_sway_mps=mission.control.horizontal.sway_speed_mps,
+            dt=mission.executor.dt_s,
+        )
+        self.evidence = EvidenceGatherer(
+            mission.safety,
+            (v.length_m, v.width_m, v.height_m),
+            sonar_half_beam_rad=0.5 * math.radians(mission.sonar.beam_width_deg),
+            prior_mesh=prior_mesh if mission.safety.enabled else None,
+        )
+        #: the safety filter's intervention state at the last step (for its events)
+        self._guarding = False
         self._est_period = mission.estimation.update_period_s
         #: time of the next profile estimate [s]
         self.next_est = 0.0
@@ -64,6 +88,36 @@ class OnlineStack:
         """Executor stage: (4,) body velocity setpoint u, v, w [m/s], r [rad/s] for the step
         [t, t + dt) from the navigation estimate ``est_eta`` (4,) and the latest estimates."""
         return self.executor.step(t, dt, est_eta, self.estimates)
+
+    def guard(
+        self, t: float, nu_ref: np.ndarray, est_eta: np.ndarray, nu_dvl: np.ndarray
+    ) -> np.ndarray:
+        """Safety-filter stage: the setpoint (4,) made safe against the obstacle evidence (map,
+        bottom-looking pings, prior) at the navigation estimate ``est_eta`` and the DVL's
+        body-frame ground velocity ``nu_dvl`` (3,). Logs ``safety`` / ``safety_end`` events
+        and asks the executor to abort when the current exceeds the sway authority."""
+        ev = self.evidence.gather(t, est_eta, self.local_map)
+        out = self.safety.filter(t, nu_ref, est_eta, nu_dvl, ev)
+        f, ex = self.safety, self.executor
+        if f.active != self._guarding:
+            self._guarding = f.active
+            if f.active:
+                ex.events.append(("safety", {"reason": f.reason, "gap_m": round(f.min_gap_m, 3)}))
+            else:
+                ex.events.append(("safety_end", {}))
+        if f.abort_reason and not ex.finished:
+            ex.abort(t, f.abort_reason)
+        return out
+
+    @property
+    def behaviour(self) -> str:
+        """The behaviour in control: ``safety`` while the filter intervenes, else the
+        executor's."""
+        return "safety" if self.safety.active else self.executor.behaviour
+
+    def sense_altimeter(self, ping: AltimeterReading, est_eta: np.ndarray) -> None:
+        """A ping of the bottom-looking beams, placed at the navigation estimate."""
+        self.evidence.observe_altimeter(ping.t, ping.points_body(), est_eta, ping.mount_m)
 
     def sense(self, batch: SonarBatch) -> None:
         """Map stage: insert beams (each placed with its own estimated pose)."""

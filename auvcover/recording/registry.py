@@ -32,6 +32,7 @@ __all__ = [
     "SETPOINT",
     "INPUT_NAV",
     "INPUT_BEAMS",
+    "INPUT_ALTIMETER",
     "EVENTS",
     "META",
     "estimation_topic",
@@ -59,6 +60,7 @@ SETPOINT = "/control/setpoint"
 #: ``InputRecorder``, for replay): the navigation estimate after every step, the beam batches
 INPUT_NAV = "/online/nav"
 INPUT_BEAMS = "/online/beams"
+INPUT_ALTIMETER = "/online/altimeter"
 EVENTS = "/events"
 META = "/meta"
 _ESTIMATION_PREFIX = "/estimation/"
@@ -142,9 +144,30 @@ _JSON_SCHEMAS: dict[str, dict[str, Any]] = {
                 "type": "array",
                 "items": {"type": "number"},
                 "description": "north, east, depth [m], heading [rad]",
-            }
+            },
+            "nu": {
+                "type": "array",
+                "items": {"type": "number"},
+                "description": "DVL ground velocity u, v, w [m/s] (body frame), yaw rate [rad/s]",
+            },
         },
         "required": ["eta"],
+    },
+    "auvcover.AltimeterInput": {
+        "title": "auvcover.AltimeterInput",
+        "description": "A ping of the DVL's bottom-looking beams fed to the safety filter",
+        "type": "object",
+        "properties": {
+            "t": {"type": "number", "description": "ping time [s]"},
+            "range_m": {"type": "array", "items": _NUM, "description": "null: no return"},
+            "dirs_body": {
+                "type": "array",
+                "items": {"type": "array", "items": {"type": "number"}},
+                "description": "unit beam directions, body frame (x fwd, y stbd, z down)",
+            },
+            "mount_m": {"type": "array", "items": {"type": "number"}},
+        },
+        "required": ["t", "range_m", "dirs_body", "mount_m"],
     },
     "auvcover.BeamsInput": {
         "title": "auvcover.BeamsInput",
@@ -235,6 +258,7 @@ CHANNELS: dict[str, ChannelSpec] = {
     SETPOINT: _json(SETPOINT, "auvcover.Setpoint"),
     INPUT_NAV: _json(INPUT_NAV, "auvcover.NavInput"),
     INPUT_BEAMS: _json(INPUT_BEAMS, "auvcover.BeamsInput"),
+    INPUT_ALTIMETER: _json(INPUT_ALTIMETER, "auvcover.AltimeterInput"),
     EVENTS: _json(EVENTS, "auvcover.Event"),
     META: _json(META, META_SCHEMA_NAME),
 }

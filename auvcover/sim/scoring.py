@@ -4,8 +4,9 @@ never steers the vehicle.
 
 When the true clearance falls below ``vehicle.safety_margin_m`` a ``near_miss`` event is
 logged (and a ``collision`` too if the clearance is ≤ 0, i.e. the hull touches the world);
-each contact episode counts once, until the clearance is back above the margin (and, while
-the legacy back-off holds it, its back-off is over: see :meth:`ClearanceMonitor.check`).
+each contact episode counts once, until the clearance is back above the margin. Nothing
+here reaches the vehicle: its own safety is the safety filter (:mod:`auvcover.control.safety`),
+which sees only what the vehicle senses (tests/online/test_no_oracle.py).
 
 The clearance is not sampled at a fixed rate but exactly as often as needed: the next check
 is scheduled for when the clearance could first have dropped to the margin, given the
@@ -80,7 +81,6 @@ class ClearanceMonitor:
         ground_speed: float,
         yaw_rate: float,
         events: list[tuple[str, dict[str, Any]]],
-        hold: bool = False,
     ) -> str | None:
         """Measure the clearance, log contact events, schedule the next check.
 
@@ -93,9 +93,6 @@ class ClearanceMonitor:
         t : time [s]. eta : (4,) true pose n, e, d [m], psi [rad].
         ground_speed : |velocity over ground| [m/s]. yaw_rate : [rad/s].
         events : ``(kind, detail)`` pairs are appended here.
-        hold : the episode may not end at this check even if the clearance is back above
-            the margin (the legacy back-off is still backing away: an episode ends only
-            after it, as before the split).
 
         Returns
         -------
@@ -132,6 +129,6 @@ class ClearanceMonitor:
                     self.episode_collided = True
                     events.append(("collision", {"clearance_m": round(c, 3)}))
                 return TOUCHING
-        elif self.in_contact and not hold:
+        elif self.in_contact:
             self.in_contact = False
         return None

@@ -32,17 +32,14 @@ def test_pier_replays_to_the_recorded_setpoints(repo, tmp_path):
     assert (np.ptp(r.recorded, axis=0)[[0, 1, 3]] > 0.05).all()
 
 
-def test_the_legacy_back_off_is_the_only_difference(repo, tmp_path):
-    # c_object has a near miss at 100.6 s: the true-clearance back-off (an oracle, not part
-    # of the stack) overrides the setpoint for back_off_s; before and after, the replay agrees
+def test_the_safety_filter_replays_too(repo, tmp_path):
+    # c_object: the safety filter intervenes (the ceiling, the lip); it is part of the stack,
+    # so the replay reproduces every setpoint, interventions included
     path = tmp_path / "c_object.mcap"
-    m, log = _fly(repo, "c_object", 110.0, path)
-    near = [e.t for e in log.events if e.kind == "near_miss"]
-    assert len(near) == 1
+    _m, log = _fly(repo, "c_object", 110.0, path)
+    assert [e for e in log.events if e.kind == "safety"]
     r = replay_log(path)
-    differ = (r.replayed != r.recorded).any(axis=1)
-    backing = (r.t_s > near[0]) & (r.t_s <= near[0] + m.executor.back_off_s + 1e-6)
-    assert differ.sum() == 5 and (differ == backing).all()
+    np.testing.assert_array_equal(r.replayed, r.recorded)
 
 
 def test_a_log_without_inputs_is_refused(repo, tmp_path):
