@@ -3,7 +3,12 @@
 Foxglove well-known protobuf schemas where one fits (so a log opens in Foxglove's 3D panel),
 JSON with a JSON Schema for auvcover's own signals. Frames: ``map`` is an ENU display frame
 (Foxglove's 3D view is z-up), ``world`` is the simulator's local NED frame, ``base_link`` the
-true vehicle body (FRD). A static ``map``→``world`` transform rotates NED into ENU.
+true vehicle body (FRD), ``base_link_nav`` the body where the navigation estimate puts it
+(both children of ``world``; the gap between them is the navigation drift). A static
+``map``→``world`` transform rotates NED into ENU. Everything built from the navigation
+estimate is placed by it: the map cloud (``world`` coordinates as the vehicle believes them)
+and the sonar beams (``base_link_nav``). The world and prior meshes and the plan are in
+``world``.
 
 All angles in the log are radians and all lengths metres (SI, the unit in the key).
 """
@@ -34,9 +39,14 @@ __all__ = [
     "estimation_topic",
     "PROFILE",
     "META_SCHEMA_NAME",
+    "FRAME_TRUE",
+    "FRAME_NAV",
 ]
 
 PROFILE = "auvcover"
+#: the true vehicle body frame and the body frame of the navigation estimate (both FRD)
+FRAME_TRUE = "base_link"
+FRAME_NAV = "base_link_nav"
 META_SCHEMA_NAME = "auvcover.Meta"
 
 TRUTH_POSE = "/truth/pose"

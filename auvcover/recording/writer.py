@@ -35,6 +35,7 @@ from .. import __version__
 from ..errors import OutputError
 from ..fileio import check_output_path
 from . import registry as reg
+from .gltf import world_glb
 
 __all__ = ["Recorder", "RecorderOptions", "part_path"]
 
@@ -172,23 +173,17 @@ class Recorder:
         )
         self._write(reg.CHANNELS[reg.TF], 0.0, tf.encode())
 
-    def world_mesh(self, mesh: Any, glb: bytes | None = None) -> None:
-        """The true world as a SceneUpdate with the mesh embedded as glTF binary (frame world)."""
-        self._mesh_update(
-            reg.WORLD_MESH, "world", mesh, glb, fm.Color(r=0.6, g=0.55, b=0.45, a=1.0)
-        )
+    def world_mesh(self, mesh: Any) -> None:
+        """The true world as a SceneUpdate with the mesh embedded as glTF binary (frame world;
+        :func:`~auvcover.recording.gltf.world_glb` undoes the viewers' Y-up rotation)."""
+        self._mesh_update(reg.WORLD_MESH, "world", mesh, fm.Color(r=0.6, g=0.55, b=0.45, a=1.0))
 
     def prior_mesh(self, mesh: Any) -> None:
         """The degraded prior the plan was made on, like :meth:`world_mesh` (translucent blue)."""
-        self._mesh_update(
-            reg.WORLD_PRIOR, "prior", mesh, None, fm.Color(r=0.3, g=0.5, b=0.9, a=0.4)
-        )
+        self._mesh_update(reg.WORLD_PRIOR, "prior", mesh, fm.Color(r=0.3, g=0.5, b=0.9, a=0.4))
 
-    def _mesh_update(
-        self, topic: str, ident: str, mesh: Any, glb: bytes | None, color: fm.Color
-    ) -> None:
-        if glb is None:
-            glb = mesh.export(file_type="glb")
+    def _mesh_update(self, topic: str, ident: str, mesh: Any, color: fm.Color) -> None:
+        glb = world_glb(mesh)
         model = fm.ModelPrimitive(
             pose=fm.Pose(position=_ZERO, orientation=_IDENTITY),
             scale=fm.Vector3(x=1.0, y=1.0, z=1.0),
@@ -228,7 +223,8 @@ class Recorder:
         errors: dict[str, float],
         state: dict[str, Any],
     ) -> None:
-        """Poses (truth, navigation), the world→base_link transform, errors and state at ``t``.
+        """Poses (truth, navigation), the world→base_link (true) and world→base_link_nav
+        (navigation estimate) transforms, errors and state at ``t``.
 
         true_eta, est_eta : (4,) north, east, depth [m], heading [rad].
         errors : keys of the ``auvcover.Errors`` schema (NaN → null).
@@ -237,20 +233,22 @@ class Recorder:
         ts = _ts(t)
         tn, te, td, tpsi = (float(x) for x in true_eta[:4])
         en, ee, ed, epsi = (float(x) for x in est_eta[:4])
-        q_true = _yaw_q(tpsi)
+        p_true, q_true = fm.Vector3(x=tn, y=te, z=td), _yaw_q(tpsi)
+        p_nav, q_nav = fm.Vector3(x=en, y=ee, z=ed), _yaw_q(epsi)
         for spec, pose in (
-            (_TRUTH_SPEC, fm.Pose(position=fm.Vector3(x=tn, y=te, z=td), orientation=q_true)),
-            (_NAV_SPEC, fm.Pose(position=fm.Vector3(x=en, y=ee, z=ed), orientation=_yaw_q(epsi))),
+            (_TRUTH_SPEC, fm.Pose(position=p_true, orientation=q_true)),
+            (_NAV_SPEC, fm.Pose(position=p_nav, orientation=q_nav)),
         ):
             self._write(spec, t, fm.PoseInFrame(timestamp=ts, frame_id="world", pose=pose).encode())
-        tf = fm.FrameTransform(
-            timestamp=ts,
-            parent_frame_id="world",
-            child_frame_id="base_link",
-            translation=fm.Vector3(x=tn, y=te, z=td),
-            rotation=q_true,
-        )
-        self._write(_TF_SPEC, t, tf.encode())
+        for child, p, q in ((reg.FRAME_TRUE, p_true, q_true), (reg.FRAME_NAV, p_nav, q_nav)):
+            tf = fm.FrameTransform(
+                timestamp=ts,
+                parent_frame_id="world",
+                child_frame_id=child,
+                translation=p,
+                rotation=q,
+            )
+            self._write(_TF_SPEC, t, tf.encode())
         self._write(_ERRORS_SPEC, t, _dumps({k: _num(v) for k, v in errors.items()}))
         self._write(_STATE_SPEC, t, _dumps(state))
 
@@ -263,7 +261,10 @@ class Recorder:
         mount_xz: tuple[float, float],
         max_range_m: float,
     ) -> None:
-        """Sonar beams as LaserScan messages in ``base_link``, split where the sweep reverses.
+        """Sonar beams as LaserScan messages in ``base_link_nav``, split where the sweep reverses.
+
+        The beams are placed by the navigation estimate, as the map places them: their ends
+        fall on the map's newest cells, and miss the true mesh by the navigation drift.
 
         t, bearing_rad, range_m : (k,) beam times [s], bearings [rad] (+starboard or +down),
         ranges [m] (NaN = no return, logged as +inf beyond ``max_range_m``).
@@ -291,7 +292,7 @@ class Recorder:
             ranges = [_INF if r != r else round(r, 3) for r in rl[start:i]]
             msg = fm.LaserScan(
                 timestamp=_ts(tl[start]),
-                frame_id="base_link",
+                frame_id=reg.FRAME_NAV,
                 pose=pose,
                 start_angle=bl[start],
                 end_angle=bl[i - 1],
@@ -318,7 +319,12 @@ class Recorder:
             self._write(spec, t, _dumps(doc))
 
     def map_cloud(self, t: float, points: np.ndarray) -> None:
-        """Occupied map cells (n, 3) NED [m] as a PointCloud in ``world`` (float32 x, y, z)."""
+        """Occupied map cells (n, 3) NED [m] as a PointCloud in ``world`` (float32 x, y, z).
+
+        The map is built from the navigation estimate (each beam placed at the estimated pose),
+        so its cells are ``world`` coordinates as the vehicle believes them: they lie on the
+        true mesh within the navigation drift.
+        """
         pts = np.ascontiguousarray(np.asarray(points, dtype=np.float32).reshape(-1, 3))
         fields = [
             fm.PackedElementField(

@@ -9,7 +9,6 @@ the report then has no coverage section, and says why.
 
 from __future__ import annotations
 
-import io
 import logging
 import os
 from pathlib import Path
@@ -28,8 +27,10 @@ log = logging.getLogger(__name__)
 
 
 def mesh_from_glb(data: bytes) -> trimesh.Trimesh:
-    """One mesh (node transforms applied) from glTF binary bytes."""
-    loaded = trimesh.load(io.BytesIO(bytes(data)), file_type="glb", force="mesh", process=False)
+    """The world mesh (NED, frame ``world``) of a logged glTF binary, placed as a viewer does."""
+    from ..recording.gltf import mesh_from_world_glb
+
+    loaded = mesh_from_world_glb(data)
     if not isinstance(loaded, trimesh.Trimesh) or not len(loaded.faces):
         raise ReportError("the log's world mesh is empty")
     return loaded
