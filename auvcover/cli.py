@@ -20,6 +20,7 @@ from rich.markup import escape
 
 from . import __version__
 from .errors import EXIT_INTERNAL, AuvcoverError
+from .planning.geojson import GeojsonCrs
 
 app = typer.Typer(
     name="auvcover",
@@ -246,7 +247,15 @@ def plan_cmd(
         None, "--plot", help="Write the plan figure (top and side view), e.g. plan.png."
     ),
     geojson: str | None = typer.Option(
-        None, "--geojson", help="Write the plan as GeoJSON in the source CRS."
+        None,
+        "--geojson",
+        help="Write the plan as GeoJSON (RFC 7946: WGS84 longitude/latitude; see --geojson-crs).",
+    ),
+    geojson_crs: GeojsonCrs = typer.Option(
+        GeojsonCrs.wgs84,
+        "--geojson-crs",
+        help="GeoJSON coordinates: wgs84 (RFC 7946, needs the bathymetry's CRS) or source "
+        "(the source projection, with a .prj beside the file).",
     ),
     json_out: bool = typer.Option(
         False, "--json", help="Print a JSON summary to stdout (and nothing else there)."
@@ -316,6 +325,7 @@ def plan_cmd(
         file_frame=file_frame,
         plot=plot,
         geojson=geojson,
+        geojson_crs=geojson_crs,
         sonar_max_range_m=sonar_max_range_m,
         overrides=sets or (),
     )
@@ -356,7 +366,7 @@ def plan_cmd(
         f"mission: {escape(str(res.mission_path))}",
         highlight=False,
     )
-    for path in (res.plot_path, res.geojson_path):
+    for path in (res.plot_path, res.geojson_path, res.prj_path):
         if path is not None:
             console.print(f"wrote {escape(str(path))}", highlight=False)
     for msg in cp.dropped:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -51,6 +52,9 @@ def test_plan_every_mission_source(mission, tmp_path):
             str(tmp_path / "p.png"),
             "--geojson",
             str(tmp_path / "p.geojson"),
+            # WGS84 (the default) needs a CRS: the meshes without one are written local
+            "--geojson-crs",
+            "wgs84" if mission.stem == "seamount" else "source",
         ],
     )
     assert res.exit_code == 0, res.output
@@ -157,27 +161,48 @@ def test_geojson_opens_in_ogrinfo(tmp_path):
         if os.environ.get("AUVCOVER_REQUIRE_SHARED") == "1":
             pytest.fail(msg)
         pytest.skip(msg)
-    gj = tmp_path / "p.geojson"
-    res = CliRunner().invoke(
-        app,
-        [
-            "plan",
-            str(REPO / "bathymetry" / "seamount.xyz"),
-            "--levels-m",
-            "33,31",
-            "-o",
-            str(tmp_path / "m.yaml"),
-            "--geojson",
-            str(gj),
-            "--quiet",
-        ],
-    )
-    assert res.exit_code == 0
-    info = subprocess.run(
-        ["ogrinfo", "-so", "-al", str(gj)], capture_output=True, text=True, check=True
-    )
-    assert "Feature Count: 8" in info.stdout
-    assert "32631" in info.stdout or "UTM zone 31N" in info.stdout
+    from pyproj import Transformer
+
+    infos = {}
+    for mode in ("wgs84", "source"):
+        gj = tmp_path / f"{mode}.geojson"
+        res = CliRunner().invoke(
+            app,
+            [
+                "plan",
+                str(REPO / "bathymetry" / "seamount.xyz"),
+                "--levels-m",
+                "33,31",
+                "-o",
+                str(tmp_path / f"{mode}.yaml"),
+                "--geojson",
+                str(gj),
+                "--geojson-crs",
+                mode,
+                "--quiet",
+            ],
+        )
+        assert res.exit_code == 0, res.output
+        infos[mode] = subprocess.run(
+            ["ogrinfo", "-al", "-where", "kind = 'start'", str(gj)],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
+    assert (tmp_path / "source.prj").is_file() and not (tmp_path / "wgs84.prj").exists()
+    assert "UTM_Zone_31N" in (tmp_path / "source.prj").read_text()
+    assert 'ID["EPSG",4326]]' in infos["wgs84"] and "UTM zone 31N" not in infos["wgs84"]
+    assert "UTM zone 31N" in infos["source"]
+
+    def first_point(text):
+        m = re.search(r"POINT \(([-\d.]+) ([-\d.]+)\)", text)
+        return float(m.group(1)), float(m.group(2))
+
+    # one vertex, read back by GDAL: the WGS84 start point is the source one through PROJ
+    e, n = first_point(infos["source"])
+    lon, lat = first_point(infos["wgs84"])
+    ref = Transformer.from_crs("EPSG:32631", "EPSG:4326", always_xy=True).transform(e, n)
+    assert lon == pytest.approx(ref[0], abs=1e-7) and lat == pytest.approx(ref[1], abs=1e-7)
 
 
 def test_console_script_json_stdout_only(tmp_path):

@@ -29,7 +29,7 @@ from ..mission.schema import (
 )
 from ..sim.config import SonarConfig, VehicleConfig, WorldConfig
 from .core import cone_bias_warnings, plan
-from .geojson import plan_to_geojson
+from .geojson import GeojsonCrs, check_geojson_crs, plan_to_geojson, prj_text
 from .io import plan_yaml_text
 from .types import CoveragePlan, PlanParams
 
@@ -53,6 +53,8 @@ class PlanResult:
     mission_path: Path
     plot_path: Path | None
     geojson_path: Path | None
+    #: the ``.prj`` beside a ``--geojson-crs source`` GeoJSON (None otherwise)
+    prj_path: Path | None = None
 
 
 def relative_source(source: str, mission_path: str | os.PathLike[str]) -> str:
@@ -178,6 +180,7 @@ def plan_file(
     file_frame: str = "enu",
     plot: str | os.PathLike[str] | None = None,
     geojson: str | os.PathLike[str] | None = None,
+    geojson_crs: GeojsonCrs | str = GeojsonCrs.wgs84,
     sonar_max_range_m: float | None = None,
     overrides: Sequence[str] = (),
 ) -> PlanResult:
@@ -186,17 +189,21 @@ def plan_file(
     Every output path is checked before any work, so a missing folder fails at once and
     nothing is written. Outputs are written atomically. ``overrides`` are ``KEY=VALUE``
     mission values (``--set``, see :func:`~auvcover.mission.schema.apply_overrides`),
-    validated before the bathymetry is read.
+    validated before the bathymetry is read. ``geojson_crs``: WGS84 lon/lat (RFC 7946,
+    needs the bathymetry's CRS) or the source projection with a ``.prj`` beside the file.
     """
     from ..bathymetry import load
 
     mission_path = check_output_path(output, "--output")
     plot_path = check_output_path(plot, "--plot") if plot else None
     geojson_path = check_output_path(geojson, "--geojson") if geojson else None
+    geojson_crs = GeojsonCrs(geojson_crs)
     base = Mission()
     if overrides:  # fail on a bad --set before the (possibly long) planning
         base = apply_overrides(Mission(), overrides, check_range=False)[0]
     bathy = planning_prior(load(source, z_is_depth=z_is_depth, file_frame=file_frame), base)
+    if geojson_path is not None:  # an unusable CRS fails before the (possibly long) planning
+        check_geojson_crs(bathy.crs, geojson_crs)
     cplan = plan(bathy, params)
     stem = Path(source).stem if not source.startswith("builtin:") else source.split(":", 1)[1]
     mission = build_mission(
@@ -221,8 +228,13 @@ def plan_file(
         cplan = replace(cplan, warnings=(*cplan.warnings, *extra))
         mission = replace(mission, plan=cplan)
     text = mission_text(mission, comments)
+    prj_path = None
     if geojson_path is not None:
-        doc = plan_to_geojson(cplan, bathy.origin, bathy.crs)
+        doc = plan_to_geojson(cplan, bathy.origin, bathy.crs, geojson_crs)
+        if geojson_crs is GeojsonCrs.source and bathy.crs:
+            prj_path = atomic_write_text(
+                geojson_path.with_suffix(".prj"), prj_text(bathy.crs), "--geojson"
+            )
         atomic_write_text(geojson_path, json.dumps(doc), "--geojson")
     if plot_path is not None:
         from ..report.plan_plot import plot_plan
@@ -237,4 +249,4 @@ def plan_file(
                 f"Δλ = {cplan.delta_lambda_m:.2f} m",
             )
     atomic_write_text(mission_path, text, "--output")
-    return PlanResult(cplan, mission, mission_path, plot_path, geojson_path)
+    return PlanResult(cplan, mission, mission_path, plot_path, geojson_path, prj_path)

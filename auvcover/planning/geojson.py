@@ -1,22 +1,42 @@
-"""GeoJSON export of a plan in the source CRS (issue 2 §4; paper §5.1, Fig. 11 top view).
+"""GeoJSON export of a plan (issue 2 §4, issue 15 §5; paper §5.1, Fig. 11 top view).
 
-Coordinates are ``[easting, northing]`` with the local origin added back, so the file
-overlays the source bathymetry in QGIS or ``ogrinfo``. The CRS goes in the (GDAL-honoured)
-legacy ``crs`` member as ``urn:ogc:def:crs:EPSG::n`` when an EPSG code is known, and the
-source WKT in the foreign member ``crs_wkt``. Features: ``contour`` (the edge), ``path``
-(offset path), ``start`` (numbered start point), ``transit``; depths in properties.
+Two layouts (``plan --geojson-crs``):
+
+* ``wgs84`` (default): RFC 7946. Positions are ``[longitude, latitude]`` in WGS84 degrees
+  (8 decimals, ~1 mm), projected from the source CRS with ``pyproj``; there is no ``crs``
+  member (RFC 7946 dropped it). The source CRS (``source_crs``, WKT; ``source_epsg``) and the
+  local origin (``local_origin``: easting, northing, elevation [m]) are kept as foreign
+  members of the FeatureCollection, so local plan coordinates can be recovered.
+* ``source``: positions ``[easting, northing]`` in the source CRS with the local origin added
+  back, so the file overlays the source bathymetry; a ``.prj`` (ESRI WKT) is written beside
+  it, and the legacy ``crs`` member (GeoJSON 2008, honoured by GDAL) names the EPSG code.
+
+Features: ``contour`` (the edge), ``path`` (offset path), ``start`` (numbered start point),
+``transit``; depths in properties.
 """
 
 from __future__ import annotations
 
+import enum
 import re
 from typing import Any
 
 import numpy as np
 
+from ..errors import PlanningError
 from .types import CoveragePlan
 
-__all__ = ["plan_to_geojson", "epsg_code"]
+__all__ = ["GeojsonCrs", "plan_to_geojson", "check_geojson_crs", "epsg_code", "prj_text"]
+
+#: decimals of a WGS84 degree kept in RFC 7946 output (1e-8° ≈ 1.1 mm)
+_DEG_DECIMALS = 8
+
+
+class GeojsonCrs(enum.StrEnum):
+    """Coordinates of a GeoJSON plan: WGS84 lon/lat (RFC 7946) or the source's projection."""
+
+    wgs84 = "wgs84"
+    source = "source"
 
 
 def epsg_code(crs: str | None) -> int | None:
@@ -37,20 +57,84 @@ def epsg_code(crs: str | None) -> int | None:
     return None
 
 
-def _en(ne: np.ndarray, origin: np.ndarray) -> list[list[float]]:
-    ne = np.atleast_2d(ne)
-    return [[round(float(e + origin[0]), 3), round(float(n + origin[1]), 3)] for n, e in ne]
+def _pyproj_crs(crs: str) -> Any:
+    from pyproj import CRS
+    from pyproj.exceptions import CRSError
+
+    code = epsg_code(crs)
+    try:
+        return CRS.from_epsg(code) if code is not None else CRS.from_user_input(crs)
+    except CRSError as exc:
+        raise PlanningError(
+            f"the bathymetry's CRS is not understood by PROJ ({exc})",
+            where="--geojson",
+            hint="fix the .prj beside the bathymetry, or use --geojson-crs source",
+        ) from None
 
 
-def plan_to_geojson(plan: CoveragePlan, origin: np.ndarray, crs: str | None) -> dict[str, Any]:
+def prj_text(crs: str) -> str:
+    """The ``.prj`` sidecar (ESRI WKT1) of ``crs``."""
+    return _pyproj_crs(crs).to_wkt("WKT1_ESRI")
+
+
+def _projector(origin: np.ndarray, crs: str | None, target: GeojsonCrs) -> Any:
+    """A function (k, 2) local north, east [m] → list of GeoJSON positions."""
+    if target is GeojsonCrs.source:
+
+        def source(ne: np.ndarray) -> list[list[float]]:
+            return [[round(float(e + origin[0]), 3), round(float(n + origin[1]), 3)] for n, e in ne]
+
+        return source
+    if not crs:
+        raise PlanningError(
+            "the bathymetry has no CRS, so the plan cannot be given as WGS84 longitude/latitude "
+            "(RFC 7946)",
+            where="--geojson",
+            hint="put a .prj beside the bathymetry, or use --geojson-crs source (local "
+            "coordinates)",
+        )
+    from pyproj import Transformer
+
+    tr = Transformer.from_crs(_pyproj_crs(crs), "EPSG:4326", always_xy=True)
+
+    def wgs84(ne: np.ndarray) -> list[list[float]]:
+        lon, lat = tr.transform(ne[:, 1] + origin[0], ne[:, 0] + origin[1])
+        return [
+            [round(float(x), _DEG_DECIMALS), round(float(y), _DEG_DECIMALS)]
+            for x, y in zip(np.atleast_1d(lon), np.atleast_1d(lat), strict=True)
+        ]
+
+    return wgs84
+
+
+def check_geojson_crs(crs: str | None, target: GeojsonCrs | str) -> None:
+    """Raise :class:`~auvcover.errors.PlanningError` if ``crs`` cannot give ``target``."""
+    _projector(np.zeros(3), crs, GeojsonCrs(target))
+
+
+def plan_to_geojson(
+    plan: CoveragePlan,
+    origin: np.ndarray | None,
+    crs: str | None,
+    target: GeojsonCrs = GeojsonCrs.wgs84,
+) -> dict[str, Any]:
     """A GeoJSON FeatureCollection of ``plan``.
 
     Parameters
     ----------
     origin : (3,) float, local origin easting, northing, elevation [m].
-    crs : source CRS (WKT or ``EPSG:n``) or None.
+    crs : source CRS (WKT or ``EPSG:n``) or None (only with ``target`` source).
+    target : :class:`GeojsonCrs`.
+
+    Raises :class:`~auvcover.errors.PlanningError` for WGS84 output without a usable CRS.
     """
     origin = np.zeros(3) if origin is None else np.asarray(origin, dtype=float)
+    target = GeojsonCrs(target)
+    project = _projector(origin, crs, target)
+
+    def _en(ne: Any) -> list[list[float]]:
+        return project(np.atleast_2d(np.asarray(ne, dtype=float))[:, :2])
+
     feats: list[dict[str, Any]] = []
 
     def add(kind: str, gtype: str, coords: Any, **props: Any) -> None:
@@ -67,14 +151,14 @@ def plan_to_geojson(plan: CoveragePlan, origin: np.ndarray, crs: str | None) -> 
         add(
             "contour",
             "LineString",
-            _en(lp.contour, origin),
+            _en(lp.contour),
             closed=bool(lp.contour_closed),
             **common,
         )
         add(
             "path",
             "LineString",
-            _en(lp.path, origin),
+            _en(lp.path),
             closed=bool(lp.closed),
             length_m=round(lp.length_m, 2),
             n_edges=int(lp.n_edges),
@@ -83,7 +167,7 @@ def plan_to_geojson(plan: CoveragePlan, origin: np.ndarray, crs: str | None) -> 
         add(
             "start",
             "Point",
-            _en(lp.start, origin)[0],
+            _en(lp.start)[0],
             heading_deg=round(float(np.degrees(lp.start_heading_rad)) % 360.0, 2),
             **common,
         )
@@ -91,17 +175,28 @@ def plan_to_geojson(plan: CoveragePlan, origin: np.ndarray, crs: str | None) -> 
         add(
             "transit",
             "LineString",
-            _en(t.waypoints[:, :2], origin),
+            _en(t.waypoints[:, :2]),
             transit=i + 1,
             to_loop=i + 1,
             resolution=t.resolution,
             length_m=round(t.length_m, 2),
             depths_m=[round(float(d), 3) for d in t.waypoints[:, 2]],
         )
-    doc: dict[str, Any] = {"type": "FeatureCollection", "name": "auvcover_plan", "features": feats}
+    doc: dict[str, Any] = {"type": "FeatureCollection", "name": "auvcover_plan"}
     code = epsg_code(crs)
-    if code is not None:
-        doc["crs"] = {"type": "name", "properties": {"name": f"urn:ogc:def:crs:EPSG::{code}"}}
-    if crs:
-        doc["crs_wkt"] = crs
+    if target is GeojsonCrs.wgs84:
+        # RFC 7946 §6.1: foreign members; the plan's local frame stays recoverable
+        doc["source_crs"] = crs
+        doc["source_epsg"] = code
+        doc["local_origin"] = {
+            "easting_m": float(origin[0]),
+            "northing_m": float(origin[1]),
+            "elevation_m": float(origin[2]),
+        }
+    else:
+        if code is not None:
+            doc["crs"] = {"type": "name", "properties": {"name": f"urn:ogc:def:crs:EPSG::{code}"}}
+        if crs:
+            doc["crs_wkt"] = crs
+    doc["features"] = feats
     return doc

@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 
 from auvcover.bathymetry.core import Bathymetry
+from auvcover.errors import PlanningError
 from auvcover.mission.schema import dump_mission, load_mission
 from auvcover.planning import PlanParams, plan
 from auvcover.planning.export import build_mission, plan_summary
-from auvcover.planning.geojson import epsg_code, plan_to_geojson
+from auvcover.planning.geojson import GeojsonCrs, epsg_code, plan_to_geojson
 
 from .helpers import cone
 
@@ -55,9 +56,46 @@ def test_yaml_round_trip_gives_the_same_plan(tmp_path):
     assert q.edge_counts == p.edge_counts
 
 
-def test_geojson_in_source_crs():
+def test_geojson_rfc7946_wgs84_by_default():
+    from pyproj import Transformer
+
     b, p = _plan()
     doc = json.loads(json.dumps(plan_to_geojson(p, b.origin, b.crs)))
+    assert "crs" not in doc  # RFC 7946 dropped it
+    assert doc["source_epsg"] == 32631 and doc["source_crs"] == b.crs
+    assert doc["local_origin"] == {
+        "easting_m": 515000.0,
+        "northing_m": 4652000.0,
+        "elevation_m": 0.0,
+    }
+    start = next(f for f in doc["features"] if f["properties"]["kind"] == "start")
+    lon, lat = start["geometry"]["coordinates"]
+    e = p.loops[0].start[1] + 515000.0
+    n = p.loops[0].start[0] + 4652000.0
+    ref_lon, ref_lat = Transformer.from_crs("EPSG:32631", "EPSG:4326", always_xy=True).transform(
+        e, n
+    )
+    assert lon == pytest.approx(ref_lon, abs=2e-8) and lat == pytest.approx(ref_lat, abs=2e-8)
+    assert 3.0 < lon < 3.3 and 42.0 < lat < 42.1  # the Medes area, lon first
+    path = next(f for f in doc["features"] if f["properties"]["kind"] == "path")
+    ring = path["geometry"]["coordinates"]
+    assert ring[0] == ring[-1]
+
+
+def test_geojson_wgs84_needs_a_crs():
+    b, p = _plan()
+    with pytest.raises(PlanningError, match="no CRS") as err:
+        plan_to_geojson(p, b.origin, None)
+    assert "--geojson-crs source" in str(err.value)
+    local = plan_to_geojson(p, b.origin, None, GeojsonCrs.source)
+    assert "crs" not in local and len(local["features"]) == len(
+        plan_to_geojson(p, b.origin, b.crs)["features"]
+    )
+
+
+def test_geojson_in_source_crs():
+    b, p = _plan()
+    doc = json.loads(json.dumps(plan_to_geojson(p, b.origin, b.crs, GeojsonCrs.source)))
     assert doc["crs"]["properties"]["name"] == "urn:ogc:def:crs:EPSG::32631"
     kinds = [f["properties"]["kind"] for f in doc["features"]]
     assert kinds.count("path") == 2 and kinds.count("start") == 2 and kinds.count("transit") == 2
