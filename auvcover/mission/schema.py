@@ -275,6 +275,8 @@ def check_sonar_range(m: Mission, where: str) -> None:
 def load_mission(path: str | os.PathLike[str]) -> Mission:
     """Read and validate a mission file."""
     p = Path(path)
+    if p.is_dir():
+        raise MissionError("is a folder, expected a mission file (mission.yaml)", where=str(p))
     if not p.is_file():
         raise MissionError("mission file not found", where=str(p), hint="check the path")
     try:

@@ -35,9 +35,13 @@ _ERR_KEYS = ("offset_m", "d_m", "e_hf_m", "slope_rad", "true_d_m", "true_e_m", "
 
 
 def _open_checked(path: Path) -> Any:
+    if path.is_dir():
+        raise RecordingError("is a folder, expected a log file (log.mcap)", where=str(path))
     if not path.is_file():
         raise RecordingError(
-            "log file not found", where=str(path), hint="check the path given to -o"
+            "log file not found",
+            where=str(path),
+            hint="check the LOG path (the file `auvcover run -o` wrote)",
         )
     f = open(path, "rb")  # noqa: SIM115 - caller closes
     head = f.read(len(MAGIC))
