@@ -26,6 +26,8 @@ __all__ = [
     "CHANNELS",
     "TRUTH_POSE",
     "NAV_POSE",
+    "TRUTH_TRACK",
+    "NAV_TRACK",
     "TF",
     "SONAR",
     "MAP",
@@ -51,6 +53,9 @@ META_SCHEMA_NAME = "auvcover.Meta"
 
 TRUTH_POSE = "/truth/pose"
 NAV_POSE = "/nav/pose"
+#: the true and estimated tracks so far, as line strips (one new entity per second)
+TRUTH_TRACK = "/truth/track"
+NAV_TRACK = "/nav/track"
 TF = "/tf"
 SONAR = "/sonar/beams"
 MAP = "/map/occupied"
@@ -179,6 +184,8 @@ def json_schema(name: str) -> dict[str, Any]:
 CHANNELS: dict[str, ChannelSpec] = {
     TRUTH_POSE: _proto(TRUTH_POSE, fm.PoseInFrame),
     NAV_POSE: _proto(NAV_POSE, fm.PoseInFrame),
+    TRUTH_TRACK: _proto(TRUTH_TRACK, fm.SceneUpdate),
+    NAV_TRACK: _proto(NAV_TRACK, fm.SceneUpdate),
     TF: _proto(TF, fm.FrameTransform),
     SONAR: _proto(SONAR, fm.LaserScan),
     MAP: _proto(MAP, fm.PointCloud),

@@ -47,6 +47,8 @@ _NED_TO_ENU = fm.Quaternion(x=math.sqrt(0.5), y=math.sqrt(0.5), z=0.0, w=0.0)
 #: the vertical scan plane: the LaserScan's local y axis rotated onto body z (down)
 _VERTICAL_SCAN = fm.Quaternion(x=math.sqrt(0.5), y=0.0, z=0.0, w=math.sqrt(0.5))
 _INF = float("inf")
+#: simulated time per piece of the true and estimated tracks [s]
+_TRACK_PIECE_S = 1.0
 _TRUTH_SPEC = reg.CHANNELS[reg.TRUTH_POSE]
 _NAV_SPEC = reg.CHANNELS[reg.NAV_POSE]
 _TF_SPEC = reg.CHANNELS[reg.TF]
@@ -132,6 +134,10 @@ class Recorder:
         self._est_specs: dict[str, reg.ChannelSpec] = {}
         self._scan_pose_h: dict[tuple[float, float], fm.Pose] = {}
         self._scan_pose_v: dict[tuple[float, float], fm.Pose] = {}
+        #: per track topic: the points of the open piece and its start time [s]
+        self._track: dict[str, tuple[list[fm.Point3], float]] = {}
+        self._track_pieces = 0
+        self._last_t = 0.0
         self.closed = False
         self.messages = 0
 
@@ -157,6 +163,7 @@ class Recorder:
         if log is None:
             log = self._log[spec.topic] = self._channel(spec).base.log
         log(data, int(round(t * _NS)), None)
+        self._last_t = t if t > self._last_t else self._last_t
         self.messages += 1
 
     # -- once per run ---------------------------------------------------------------------
@@ -251,6 +258,37 @@ class Recorder:
             self._write(_TF_SPEC, t, tf.encode())
         self._write(_ERRORS_SPEC, t, _dumps({k: _num(v) for k, v in errors.items()}))
         self._write(_STATE_SPEC, t, _dumps(state))
+        for topic, (x, y, z) in ((reg.TRUTH_TRACK, (tn, te, td)), (reg.NAV_TRACK, (en, ee, ed))):
+            pts, t0 = self._track.get(topic, ([], t))
+            pts.append(fm.Point3(x=x, y=y, z=z))
+            self._track[topic] = (pts, t0)
+            if t - t0 >= _TRACK_PIECE_S:
+                self._flush_track(topic, t)
+
+    def _flush_track(self, topic: str, t: float) -> None:
+        """Write the open piece of a track as a new line-strip entity (viewers keep every
+        entity id, so the pieces add up to the whole track) and start the next one at its
+        last point."""
+        pts, _t0 = self._track.pop(topic, ([], t))
+        if len(pts) < 2:
+            return
+        self._track_pieces += 1
+        true = topic == reg.TRUTH_TRACK
+        line = fm.LinePrimitive(
+            type=fm.LinePrimitiveLineType.LineStrip,
+            pose=fm.Pose(position=_ZERO, orientation=_IDENTITY),
+            thickness=0.08,
+            scale_invariant=False,
+            points=pts,
+            color=fm.Color(r=0.1, g=0.8, b=0.2, a=1.0)
+            if true
+            else fm.Color(r=0.9, g=0.2, b=0.8, a=1.0),
+        )
+        ent = fm.SceneEntity(
+            timestamp=_ts(t), frame_id="world", id=f"piece{self._track_pieces}", lines=[line]
+        )
+        self._write(reg.CHANNELS[topic], t, fm.SceneUpdate(entities=[ent]).encode())
+        self._track[topic] = ([pts[-1]], t)
 
     def beams(
         self,
@@ -355,6 +393,8 @@ class Recorder:
         """
         if self.closed:
             return self.part if keep_part else self.path
+        for topic in list(self._track):
+            self._flush_track(topic, self._last_t)
         self.closed = True
         self._writer.close()
         for ch in self._channels.values():

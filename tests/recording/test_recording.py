@@ -186,8 +186,9 @@ def test_sigkill_leaves_recoverable_chunks(tmp_path):
     with pytest.raises(RecordingError, match="truncated"):
         read_log(part)
     log = read_log(part, recover=True)
-    # 2000 samples written; all but the unfinished last chunk are recoverable
-    assert 1500 <= len(log.t) < 2000
+    # 2000 samples written; all but the unfinished last chunk are recoverable (that chunk may
+    # hold only the tracks' newest pieces, written after a second's samples)
+    assert 1500 <= len(log.t) <= 2000
     np.testing.assert_allclose(np.diff(log.t), 0.2, atol=1e-9)
     assert log.true_pose[100, 0] == pytest.approx(10.0)
     time.sleep(0)

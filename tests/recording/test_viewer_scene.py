@@ -124,6 +124,19 @@ def test_true_and_estimated_frames_and_the_map_on_the_true_mesh(pier_log):
     gap = np.linalg.norm(nav_tf - true_tf, axis=1)
     assert gap.max() > 0.05  # the drift is visible between the two frames
 
+    # the tracks: line strips in world, pieces joined end to start, every sample on them
+    for topic, pose in ((reg.TRUTH_TRACK, log.true_pose), (reg.NAV_TRACK, log.est_pose)):
+        pieces = []
+        for _t, _ns, m in iter_log_messages(pier_log, [topic]):
+            (ent,) = m.entities
+            assert ent.frame_id == "world"
+            pieces.append(np.array([[p.x, p.y, p.z] for p in ent.lines[0].points]))
+        assert len(pieces) >= 100 and len({id(p) for p in pieces}) == len(pieces)
+        for a, b in zip(pieces, pieces[1:], strict=False):
+            assert np.array_equal(a[-1], b[0])
+        track = np.vstack([pieces[0]] + [p[1:] for p in pieces[1:]])
+        assert np.allclose(track, pose[:, :3], atol=1e-9)
+
     scans = [m for _t, _ns, m in iter_log_messages(pier_log, [reg.SONAR])]
     assert scans and {s.frame_id for s in scans} == {reg.FRAME_NAV}
 
