@@ -6,12 +6,13 @@ line on stderr and their exit code; see ``docs/cli.md`` for the exit codes.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import os
 import sys
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import typer
@@ -19,8 +20,12 @@ from rich.console import Console
 from rich.markup import escape
 
 from . import __version__
+from .bathymetry.readers import FileFrame
+from .bathymetry.synthetic import BUILTIN_NAMES
 from .errors import EXIT_INTERNAL, AuvcoverError
 from .planning.geojson import GeojsonCrs
+from .planning.levels import LevelOrder
+from .planning.ordering import EdgeOrder
 from .recording.ros2 import RosDistro
 
 app = typer.Typer(
@@ -34,6 +39,30 @@ app = typer.Typer(
 )
 #: human-readable output goes to stderr so that --json stdout stays clean
 console = Console(stderr=True)
+
+
+def _classic_argument_help() -> None:
+    """Name positional arguments in help by their metavar alone, as click does.
+
+    typer 0.29 writes a required argument as ``{name}`` in the usage line and appends its
+    type (``BATHY <str>``) in the Arguments list, which reads like a template left unfilled.
+    """
+    from typer.core import TyperArgument
+
+    typed = TyperArgument.display_type_rich
+
+    def usage_name(self: Any) -> str:
+        name = self.display_name_raw if self.required else f"[{self.display_name_raw}]"
+        return name + ("..." if self.nargs != 1 else "")
+
+    def display_type(self: Any, ctx: Any) -> str | None:
+        return None if self.metavar else typed(self, ctx)
+
+    TyperArgument._usage_display_name = usage_name  # type: ignore[method-assign]
+    TyperArgument.display_type_rich = display_type  # type: ignore[method-assign]
+
+
+_classic_argument_help()
 
 
 def _version(value: bool) -> None:
@@ -177,63 +206,96 @@ def emit_json(doc: Any) -> None:
     sys.stdout.flush()
 
 
+_BUILTINS = ", ".join(BUILTIN_NAMES)
+
+
+def _say(text: str) -> None:
+    """One message line; without a terminal it is not wrapped (grep, CI logs)."""
+    console.print(text, highlight=False, soft_wrap=not console.is_terminal)
+
+
+def _print_table(table: Any) -> None:
+    """Print a rich table; without a terminal at its natural width (not cut at 80 columns)."""
+    if console.is_terminal:
+        console.print(table)
+    else:
+        natural = console.measure(table, options=console.options.update_width(10_000)).maximum
+        wide = Console(file=console.file, width=max(console.width, natural), highlight=False)
+        wide.print(table)
+
+
 @app.command("plan")
 @handle_errors
 def plan_cmd(
     bathy: str = typer.Argument(
-        ..., help="Prior bathymetry (.xyz .asc .tif .stl .ply .obj .off) or builtin:NAME."
+        ...,
+        metavar="BATHY",
+        help="Prior bathymetry (.xyz .asc .tif .stl .ply .obj .off) or builtin:NAME "
+        f"(NAME: {_BUILTINS}).",
     ),
-    output: str = typer.Option("mission.yaml", "-o", "--output", help="Mission file to write."),
+    output: str = typer.Option(
+        "mission.yaml", "-o", "--output", metavar="FILE", help="Mission file to write."
+    ),
     offset_m: float = typer.Option(
-        5.0, "--offset-m", help="Ω, distance kept from the structure [m]."
+        5.0, "--offset-m", metavar="M", help="Ω, distance kept from the structure [m]."
     ),
     aperture_deg: float = typer.Option(
-        60.0, "--aperture-deg", help="α, imaging sensor aperture [deg]."
+        60.0, "--aperture-deg", metavar="DEG", help="α, imaging sensor aperture [deg]."
     ),
     overlap: float = typer.Option(
-        0.0, "--overlap", help="Footprint overlap between levels, in [0, 1)."
+        0.0, "--overlap", metavar="FRACTION", help="Footprint overlap between levels, in [0, 1)."
     ),
     levels_m: str | None = typer.Option(
-        None, "--levels-m", help="Explicit level depths, comma-separated [m], e.g. 33,31."
+        None,
+        "--levels-m",
+        metavar="M,M,...",
+        help="Explicit level depths, comma-separated [m], e.g. 33,31.",
     ),
     top_depth_m: float | None = typer.Option(
         None,
         "--top-depth-m",
+        metavar="M",
         help="Shallowest level [m] (default: half a footprint under the shallowest data).",
     ),
     bottom_depth_m: float | None = typer.Option(
         None,
         "--bottom-depth-m",
+        metavar="M",
         help="Deepest level bound [m] (default: deepest level with a closed loop).",
     ),
     launch_n_m: float | None = typer.Option(
         None,
         "--launch-n-m",
+        metavar="M",
         help="Launch point north, local [m] (default: above the deepest point).",
     ),
     launch_e_m: float | None = typer.Option(
-        None, "--launch-e-m", help="Launch point east, local [m]."
+        None, "--launch-e-m", metavar="M", help="Launch point east, local [m]."
     ),
-    order: str = typer.Option(
-        "deepest-first", "--order", help="Level order: deepest-first or shallowest-first."
+    order: LevelOrder = typer.Option(
+        LevelOrder.DEEPEST_FIRST, "--order", help="Order of the levels."
     ),
-    edge_order: str = typer.Option(
-        "greedy-2opt", "--edge-order", help="Order within a level: greedy-2opt or greedy."
+    edge_order: EdgeOrder = typer.Option(
+        EdgeOrder.GREEDY_2OPT, "--edge-order", help="Order of the paths within a level."
     ),
     z_is_depth: bool = typer.Option(
         False, "--z-is-depth", help="The file's z is depth (positive down)."
     ),
-    file_frame: str = typer.Option(
-        "enu",
+    file_frame: FileFrame = typer.Option(
+        FileFrame.ENU,
         "--file-frame",
-        help="File axes: enu (x east, y north) or ned (x north, y east, z down).",
+        help="File axes: enu (x east, y north, z up) or ned (x north, y east, z down).",
     ),
     sonar_max_range_m: float | None = typer.Option(
-        None, "--sonar-max-range-m", help="Sonar maximum range written to the mission [m]."
+        None,
+        "--sonar-max-range-m",
+        metavar="M",
+        help="Sonar maximum range written to the mission [m].",
     ),
     seabed_clearance_m: float | None = typer.Option(
         None,
         "--seabed-clearance-m",
+        metavar="M",
         help="A path should stay this far from the seabed under and beside it [m] "
         "(default 1.25: the hull's half height, the safety margin and 0.25 m for the "
         "follower's tracking); 0: no check.",
@@ -241,15 +303,20 @@ def plan_cmd(
     max_seabed_fraction: float | None = typer.Option(
         None,
         "--max-seabed-fraction",
+        metavar="FRACTION",
         help="Drop a path closer than the seabed clearance over more than this fraction of "
         "its length (default 0.05; 0: any part). A smaller fraction is only reported.",
     ),
     plot: str | None = typer.Option(
-        None, "--plot", help="Write the plan figure (top and side view), e.g. plan.png."
+        None,
+        "--plot",
+        metavar="FILE",
+        help="Write the plan figure (top and side view), e.g. plan.png.",
     ),
     geojson: str | None = typer.Option(
         None,
         "--geojson",
+        metavar="FILE",
         help="Write the plan as GeoJSON (RFC 7946: WGS84 longitude/latitude; see --geojson-crs).",
     ),
     geojson_crs: GeojsonCrs = typer.Option(
@@ -262,13 +329,20 @@ def plan_cmd(
         False, "--json", help="Print a JSON summary to stdout (and nothing else there)."
     ),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary table."),
+    verbose: bool = typer.Option(
+        False, "--verbose", "-v", help="Also list every dropped piece and why."
+    ),
     name: str | None = typer.Option(
-        None, "--name", help="Mission name (default: the bathymetry file's stem)."
+        None,
+        "--name",
+        metavar="NAME",
+        help="Mission name (default: the bathymetry file's stem).",
     ),
     sets: list[str] | None = typer.Option(
         None,
         "--set",
-        help="Set a mission value, KEY=VALUE (repeatable), e.g. sonar.step_deg=0.9; "
+        metavar="KEY=VALUE",
+        help="Set a mission value (repeatable), e.g. sonar.step_deg=0.9; "
         "a trailing '# reason' is written as a YAML comment on that key.",
     ),
 ) -> None:
@@ -277,7 +351,7 @@ def plan_cmd(
     from rich.table import Table
 
     from .errors import PlanningError
-    from .planning.export import plan_file, plan_summary
+    from .planning.export import level_summaries, plan_file, plan_summary
     from .planning.types import PlanParams
 
     levels = None
@@ -292,8 +366,6 @@ def plan_cmd(
         raise PlanningError(
             "give both --launch-n-m and --launch-e-m, or neither", where="--launch-n-m"
         )
-    if file_frame not in ("enu", "ned"):
-        raise PlanningError(f"expected enu or ned, got {file_frame!r}", where="--file-frame")
     params = PlanParams(
         offset_m=offset_m,
         aperture_rad=float(np.radians(aperture_deg)),
@@ -302,8 +374,8 @@ def plan_cmd(
         top_depth_m=top_depth_m,
         bottom_depth_m=bottom_depth_m,
         launch_ne_m=None if launch_n_m is None else (launch_n_m, launch_e_m),
-        order=order,
-        edge_order=edge_order,
+        order=str(order.value),
+        edge_order=str(edge_order.value),
         **{
             k: v
             for k, v in (
@@ -313,17 +385,13 @@ def plan_cmd(
             if v is not None
         },
     )
-    if edge_order not in ("greedy-2opt", "greedy"):
-        raise PlanningError(
-            f"expected greedy-2opt or greedy, got {edge_order!r}", where="--edge-order"
-        )
     res = plan_file(
         bathy,
         params,
         output,
         name=name,
         z_is_depth=z_is_depth,
-        file_frame=file_frame,
+        file_frame=str(file_frame.value),
         plot=plot,
         geojson=geojson,
         geojson_crs=geojson_crs,
@@ -338,30 +406,19 @@ def plan_cmd(
     table = Table(
         title=f"auvcover plan: Ω = {offset_m:g} m, α = {aperture_deg:g}°, Δλ = {cp.delta_lambda_m:.2f} m"
     )
-    for col in (
-        "#",
-        "level",
-        "depth [m]",
-        "edges (closed/open)",
-        "path",
-        "length [m]",
-        "start n, e [m]",
-        "transit",
-    ):
+    for col in ("#", "level", "depth [m]", "loop", "length [m]", "start n, e [m]", "transit"):
         table.add_column(col, justify="right")
     for i, (lp, t) in enumerate(zip(cp.loops, cp.transits, strict=True)):
-        c, o = cp.edge_counts[lp.level_index] if lp.level_index < len(cp.edge_counts) else (0, 0)
         table.add_row(
             str(i + 1),
             str(lp.level_index + 1),
             f"{lp.depth_m:.2f}",
-            f"{c}/{o}",
-            "closed" if lp.closed else "open",
+            "closed" if lp.closed else "open (ends at the data's edge)",
             f"{lp.length_m:.1f}",
             f"{lp.start[0]:.1f}, {lp.start[1]:.1f}",
             f"{t.resolution} {t.length_m:.1f} m",
         )
-    console.print(table)
+    _print_table(table)
     console.print(
         f"total {cp.total_path_m:.0f} m, about {cp.estimated_duration_s / 60:.1f} min; "
         f"mission: {escape(str(res.mission_path))}",
@@ -370,10 +427,87 @@ def plan_cmd(
     for path in (res.plot_path, res.geojson_path, res.prj_path):
         if path is not None:
             console.print(f"wrote {escape(str(path))}", highlight=False)
-    for msg in cp.dropped:
-        console.print(f"[yellow]dropped:[/] {escape(msg)}", highlight=False)
+    n_dropped = 0
+    for lv in level_summaries(cp):
+        n_dropped += sum(lv.dropped.values())
+        kept = (
+            f"{len(lv.loops)} loop(s) kept ("
+            + ", ".join(f"{length:.0f} m {'closed' if c else 'open'}" for length, c in lv.loops)
+            + ")"
+            if lv.loops
+            else "no loop" + (" (no followable path)" if lv.no_path else "")
+        )
+        parts = [kept]
+        if lv.contours is not None:
+            parts.append(
+                f"cross-section: {lv.contours[0]} closed, {lv.contours[1]} open contour(s)"
+            )
+        if lv.dropped:
+            parts.append("dropped " + ", ".join(f"{n} {why}" for why, n in lv.dropped.items()))
+        _say(f"level {lv.depth_m:.2f} m: " + escape("; ".join(parts)))
+        if lv.largest_dropped:
+            _say(f"  [yellow]why its largest piece has no loop:[/] {escape(lv.largest_dropped)}")
+        if verbose:
+            for msg in lv.details:
+                _say(f"  [yellow]dropped:[/] {escape(msg)}")
+    for msg in (m for m in cp.dropped if not m.startswith("level ")):
+        _say(f"[yellow]dropped:[/] {escape(msg)}")
+    if n_dropped and not verbose:
+        _say(f"{n_dropped} piece(s) dropped in all; --verbose lists each and why.")
     for msg in cp.warnings:
-        console.print(f"[yellow]warning:[/] {escape(msg)}", highlight=False)
+        _say(f"[yellow]warning:[/] {escape(msg)}")
+
+
+@contextlib.contextmanager
+def _flight_progress(
+    name: str, show: bool, *, at_once: bool = True
+) -> Iterator[Callable[..., None]]:
+    """A progress bar of a simulated flight; yields the runner's ``progress`` callback.
+
+    With ``at_once`` the bar shows "loading world" until the flight starts; else it appears
+    with the flight's first report (the demo plans first).
+    """
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    bar = Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        TextColumn("{task.fields[sim]}"),
+        TextColumn("loops {task.fields[loops]}"),
+        TextColumn("{task.fields[state]}"),
+        TimeElapsedColumn(),
+        console=console,
+        transient=True,
+        disable=not show,
+    )
+    with bar:
+        tasks = []
+
+        def start() -> Any:
+            tasks.append(bar.add_task(name, total=None, sim="loading world", loops="-", state=""))
+            return tasks[0]
+
+        if at_once:
+            start()
+
+        def progress(t: float, expected: float, done: int, planned: int, state: str) -> None:
+            total = max(expected, t) if expected > 0 else None
+            bar.update(
+                tasks[0] if tasks else start(),
+                completed=t,
+                total=total,
+                sim=f"{t / 60:.1f} min sim",
+                loops=f"{done}/{planned}",
+                state=state,
+            )
+
+        def finished() -> None:
+            """Take the bar down once the flight is over (the demo goes on to its report)."""
+            if tasks:
+                bar.stop()
+
+        progress.finished = finished  # type: ignore[attr-defined]
+        yield progress
 
 
 def _run_verdict(res: Any) -> str:
@@ -388,14 +522,16 @@ def _run_verdict(res: Any) -> str:
 @handle_errors
 def run_cmd(
     mission: str = typer.Argument(
-        ..., help="mission.yaml (written by `auvcover plan`, or a transect)."
+        ..., metavar="MISSION", help="mission.yaml (written by `auvcover plan`, or a transect)."
     ),
-    output: str = typer.Option("log.mcap", "-o", "--output", help="MCAP log to write."),
+    output: str = typer.Option(
+        "log.mcap", "-o", "--output", metavar="FILE", help="MCAP log to write."
+    ),
     seed: int | None = typer.Option(
-        None, "--seed", help="Override the mission's seed (same seed ⇒ same log)."
+        None, "--seed", metavar="N", help="Override the mission's seed (same seed ⇒ same log)."
     ),
     duration_s: float | None = typer.Option(
-        None, "--duration-s", help="Stop after this much simulated time [s]."
+        None, "--duration-s", metavar="S", help="Stop after this much simulated time [s]."
     ),
     json_out: bool = typer.Option(
         False, "--json", help="Print the result as JSON to stdout (and nothing else there)."
@@ -404,12 +540,16 @@ def run_cmd(
         False, "--quiet", "-q", help="No progress bar and no summary table."
     ),
     map_out: str | None = typer.Option(
-        None, "--map-out", help="Also write the final local OctoMap as .bt (octovis, ROS)."
+        None,
+        "--map-out",
+        metavar="FILE",
+        help="Also write the final local OctoMap as .bt (octovis, ROS).",
     ),
     sets: list[str] | None = typer.Option(
         None,
         "--set",
-        help="Override a mission value for this run, KEY=VALUE (repeatable), "
+        metavar="KEY=VALUE",
+        help="Override a mission value for this run (repeatable), "
         "e.g. --set sonar.step_deg=0.9 --set current.gust_mps=0.05.",
     ),
 ) -> None:
@@ -419,7 +559,6 @@ def run_cmd(
     hull touched the structure, 3 it was aborted (timeout, loops not completed, --duration-s
     reached), 2 bad input. Ctrl-C and SIGTERM still leave a valid log.
     """
-    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
     from rich.table import Table
 
     from .errors import EXIT_ABORTED, EXIT_CONTACT, MissionError
@@ -439,31 +578,7 @@ def run_cmd(
     if map_out is not None:
         check_output_path(map_out, "--map-out")
     show = not (quiet or json_out)
-    bar = Progress(
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        TextColumn("{task.fields[sim]}"),
-        TextColumn("loops {task.fields[loops]}"),
-        TextColumn("{task.fields[state]}"),
-        TimeElapsedColumn(),
-        console=console,
-        transient=True,
-        disable=not show,
-    )
-    with bar:
-        task = bar.add_task(m.name, total=None, sim="loading world", loops="-", state="")
-
-        def progress(t: float, expected: float, done: int, planned: int, state: str) -> None:
-            total = max(expected, t) if expected > 0 else None
-            bar.update(
-                task,
-                completed=t,
-                total=total,
-                sim=f"{t / 60:.1f} min sim",
-                loops=f"{done}/{planned}",
-                state=state,
-            )
-
+    with _flight_progress(m.name, show) as progress:
         res = run(
             m,
             Recorder(output),
@@ -503,7 +618,7 @@ def run_cmd(
         if res.collisions:
             # a touched structure is the first thing a pilot must read, not a table row
             console.print(f"[bold red]{escape(_run_verdict(res))}[/]", highlight=False)
-        console.print(table)
+        _print_table(table)
     if res.aborted:
         raise typer.Exit(EXIT_ABORTED)
     if res.collisions:
@@ -513,23 +628,32 @@ def run_cmd(
 @app.command("report")
 @handle_errors
 def report_cmd(
-    log: str = typer.Argument(..., help="log.mcap written by `auvcover run`."),
+    log: str = typer.Argument(..., metavar="LOG", help="log.mcap written by `auvcover run`."),
     output: str = typer.Option(
-        "report", "-o", "--output", help="Output folder (created if its parent exists)."
+        "report",
+        "-o",
+        "--output",
+        metavar="DIR",
+        help="Output folder (created if its parent exists).",
     ),
     json_out: bool = typer.Option(
         False, "--json", help="Print report.json to stdout (and nothing else there)."
     ),
-    fmt: str = typer.Option("png", "--format", help="Figure format: png, svg or pdf."),
+    fmt: str = typer.Option(
+        "png", "--format", metavar="png|svg|pdf", help="Figure format: png, svg or pdf."
+    ),
     fail_if: list[str] | None = typer.Option(  # noqa: B008 - typer declares options this way
         None,
         "--fail-if",
+        metavar="EXPR",
         help="Exit 1 when EXPR holds, e.g. 'true_distance_error_m.max>1.5' (repeatable).",
     ),
     world: str | None = typer.Option(
         None,
         "--world",
-        help="True world file or builtin:NAME (default: the mesh recorded in the log).",
+        metavar="WORLD",
+        help=f"True world file or builtin:NAME (NAME: {_BUILTINS}; default: the mesh "
+        "recorded in the log).",
     ),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary table."),
 ) -> None:
@@ -560,7 +684,7 @@ def report_cmd(
         table.add_column("value", justify="right")
         for label, value in headline_rows(doc):
             table.add_row(Text(label), Text(value))
-        console.print(table)
+        _print_table(table)
         for note in report_notes(doc):
             console.print(Text(f"note: {note}"))
         console.print(f"world: {escape(str(source))}")
@@ -577,9 +701,9 @@ def report_cmd(
 @app.command("export-ros2")
 @handle_errors
 def export_ros2_cmd(
-    log: str = typer.Argument(..., help="log.mcap written by `auvcover run`."),
+    log: str = typer.Argument(..., metavar="LOG", help="log.mcap written by `auvcover run`."),
     output: str = typer.Option(
-        ..., "-o", "--output", help="ROS 2 bag folder to create (must not exist yet)."
+        ..., "-o", "--output", metavar="DIR", help="ROS 2 bag folder to create (must not exist)."
     ),
     distro: RosDistro = typer.Option(
         RosDistro.humble, "--distro", help="ROS 2 release whose message definitions to write."
@@ -607,12 +731,17 @@ def export_ros2_cmd(
 @handle_errors
 def demo_cmd(
     output: str = typer.Option(
-        "auvcover-demo", "-o", "--output", help="Folder for the mission, log and report."
+        "auvcover-demo",
+        "-o",
+        "--output",
+        metavar="DIR",
+        help="Folder for the mission, log and report.",
     ),
-    seed: int = typer.Option(0, "--seed", help="Mission seed."),
+    seed: int = typer.Option(0, "--seed", metavar="N", help="Mission seed."),
     duration_s: float | None = typer.Option(
         None,
         "--duration-s",
+        metavar="S",
         help="Stop the simulated mission after this long [s] (loops then incomplete).",
     ),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="Only print where the report is."),
@@ -628,11 +757,16 @@ def demo_cmd(
     """
     from .demo import run_demo
 
-    def progress(stage: str) -> None:
-        if not (quiet or json_out):
-            console.print(f"[bold]{escape(stage)}[/]")
+    with _flight_progress("flying", not (quiet or json_out), at_once=False) as flight:
 
-    result = run_demo(output, seed=seed, duration_s=duration_s, progress=progress)
+        def progress(stage: str) -> None:
+            flight.finished()  # a stage after the flight ends its bar
+            if not (quiet or json_out):
+                console.print(f"[bold]{escape(stage)}[/]")
+
+        result = run_demo(
+            output, seed=seed, duration_s=duration_s, progress=progress, run_progress=flight
+        )
     if json_out:
         emit_json(
             {

@@ -51,11 +51,14 @@ def run_demo(
     seed: int = 0,
     duration_s: float | None = None,
     progress: Callable[[str], None] | None = None,
+    run_progress: Callable[[float, float, int, int, str], None] | None = None,
 ) -> DemoResult:
     """Plan, run and report the seamount into ``out_dir`` (created if its parent exists).
 
     ``duration_s`` stops the simulated mission early (for a quick look; the report then
-    shows the loops not completed).
+    shows the loops not completed). ``progress`` gets one line per stage; ``run_progress``
+    is the runner's callback during the flight (simulated time [s], expected duration [s],
+    loops done, loops planned, executor state).
     """
     from .mission.schema import load_mission
     from .planning.export import plan_file
@@ -82,7 +85,9 @@ def run_demo(
     mission = load_mission(planned.mission_path)
     say(f"run: {len(mission.plan.loops)} loops, seed {seed}")
     log_path = out / "log.mcap"
-    result = run(mission, Recorder(log_path), seed=seed, duration_s=duration_s)
+    result = run(
+        mission, Recorder(log_path), seed=seed, duration_s=duration_s, progress=run_progress
+    )
     say(
         f"run: {result.completed_loops}/{result.planned_loops} loops in {result.sim_time_s:.0f} s simulated "
         f"({result.real_time_factor:.0f}× real time)"

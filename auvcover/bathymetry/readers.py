@@ -17,6 +17,7 @@ File frames
 
 from __future__ import annotations
 
+import enum
 import logging
 import math
 import os
@@ -53,6 +54,15 @@ __all__ = [
 log = logging.getLogger(__name__)
 
 FILE_FRAMES = ("enu", "ned")
+
+
+class FileFrame(enum.StrEnum):
+    """Axes of a bathymetry file (CLI ``--file-frame``): x east, y north, z up, or NED."""
+
+    ENU = "enu"
+    NED = "ned"
+
+
 XYZ_SUFFIXES = (".xyz", ".txt", ".csv")
 ASC_SUFFIXES = (".asc",)
 TIFF_SUFFIXES = (".tif", ".tiff")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -18,6 +19,7 @@ import numpy as np
 
 from ..bathymetry.core import Bathymetry
 from ..control.config import ControlConfig
+from ..errors import AuvcoverError
 from ..fileio import atomic_path, atomic_write_text, check_output_path
 from ..mapping.config import MappingConfig
 from ..mission.schema import (
@@ -119,6 +121,92 @@ def mission_text(mission: Mission, comments: Mapping[str, str] | None = None) ->
     return head + (plan_yaml_text(mission.plan) if mission.plan is not None else "")
 
 
+#: the reasons a piece of a level is dropped (planning.core's messages), in display order
+_DROP_REASONS = (
+    ("path(s) on the seabed", re.compile(r"of the seabed over")),
+    ("path(s) too short to follow", re.compile(r"too small to follow")),
+    ("contour(s) not followable at Ω", re.compile(r"edge near .* cannot be followed")),
+)
+_LEVEL = re.compile(r"^level (-?\d+(?:\.\d+)?) m: (.*)$")
+_PIECE = re.compile(
+    r"(path|edge) near \(([^)]*)\) m (?:\((\d+(?:\.\d+)?) m\)|only (\d+(?:\.\d+)?) m)"
+)
+
+
+@dataclass(frozen=True)
+class LevelSummary:
+    """What ``plan`` kept and dropped at one level (the CLI's per-level summary).
+
+    depth_m : level depth [m]. loops : (length [m], closed) of the kept loops.
+    contours : (closed, open) cross-section edges, None if the level was dropped whole.
+    dropped : reason → count of dropped pieces. no_path : the level has no followable path.
+    largest_dropped : the longest dropped piece's message when no kept loop is as long
+        (why the main island got no loop), else None. details : every dropped message.
+    """
+
+    depth_m: float
+    loops: tuple[tuple[float, bool], ...]
+    contours: tuple[int, int] | None
+    dropped: dict[str, int]
+    no_path: bool
+    largest_dropped: str | None
+    details: tuple[str, ...]
+
+
+def level_summaries(cplan: CoveragePlan) -> list[LevelSummary]:
+    """Per level (planned levels first, then the dropped ones, by depth): kept loops and the
+    dropped pieces counted by reason. Messages that name no level are not included."""
+    by_depth: dict[float, list[str]] = {}
+    for msg in cplan.dropped:
+        m = _LEVEL.match(msg)
+        if m:
+            by_depth.setdefault(round(float(m.group(1)), 2), []).append(m.group(2))
+    depths = [round(d, 2) for d in cplan.levels_m]
+    deepest_first = cplan.params.order == "deepest-first"
+    depths += sorted((d for d in by_depth if d not in depths), reverse=deepest_first)
+    out = []
+    for d in depths:
+        msgs = by_depth.get(d, [])
+        loops = tuple(
+            (float(lp.length_m), bool(lp.closed)) for lp in cplan.loops if round(lp.depth_m, 2) == d
+        )
+        idx = next((i for i, v in enumerate(cplan.levels_m) if round(v, 2) == d), None)
+        contours = (
+            tuple(cplan.edge_counts[idx])
+            if idx is not None and idx < len(cplan.edge_counts)
+            else None
+        )
+        counts: dict[str, int] = {}
+        kept_m = max((length for length, _c in loops), default=0.0)
+        # the main island's piece: a dropped path first (it was offset, then found on the
+        # seabed or too short), else a closed contour, else an open one; longer than any loop
+        ranked: list[tuple[int, float, str]] = []
+        for msg in msgs:
+            for label, pat in _DROP_REASONS:
+                if pat.search(msg):
+                    counts[label] = counts.get(label, 0) + 1
+                    break
+            piece = _PIECE.search(msg)
+            if piece:
+                length = float(piece.group(3) or piece.group(4))
+                rank = 0 if piece.group(1) == "path" else (1 if "closed edge" in msg else 2)
+                if length > kept_m:
+                    ranked.append((rank, -length, msg))
+        largest = min(ranked)[2] if ranked else None
+        out.append(
+            LevelSummary(
+                depth_m=d,
+                loops=loops,
+                contours=contours,  # type: ignore[arg-type]
+                dropped=counts,
+                no_path=any(m.startswith("no followable path") for m in msgs),
+                largest_dropped=largest,
+                details=tuple(msgs),
+            )
+        )
+    return out
+
+
 def plan_summary(cplan: CoveragePlan, mission_path: str | None = None) -> dict[str, Any]:
     """The ``--json`` document: spacing, levels, loops, dropped items, transits, estimates."""
     return {
@@ -170,6 +258,26 @@ def planning_prior(truth: Bathymetry, mission: Mission) -> Bathymetry:
     return degrade(truth, mission.world.prior, component_rngs(mission.seed)["world"])
 
 
+def frame_hint(bathy: Bathymetry, *, z_is_depth: bool, file_frame: str) -> str | None:
+    """ "did you mean ...?" when the file's frame looks wrong, else None.
+
+    It looks wrong when all of the data is above the surface, or when more of the structure
+    rises above the surface than lies below it (a tank's floor read as its top: the CIRS pool
+    mesh without ``--file-frame ned`` rises 5 m and reaches 3.5 m deep).
+    """
+    shallow, deep = (float(v) for v in bathy.depth_range_m)
+    if not (deep <= 0.0 or -shallow > deep):
+        return None
+    options = []
+    if bathy.mesh is not None:
+        options.append("`--file-frame ned`" if file_frame == "enu" else "`--file-frame enu`")
+    options.append("`--z-is-depth`" if not z_is_depth else "z as elevation (no `--z-is-depth`)")
+    return (
+        f"the data reach {-shallow:.1f} m above the surface and {max(deep, 0.0):.1f} m below it: "
+        f"did you mean {' / '.join(options)}?"
+    )
+
+
 def plan_file(
     source: str,
     params: PlanParams,
@@ -204,7 +312,15 @@ def plan_file(
     bathy = planning_prior(load(source, z_is_depth=z_is_depth, file_frame=file_frame), base)
     if geojson_path is not None:  # an unusable CRS fails before the (possibly long) planning
         check_geojson_crs(bathy.crs, geojson_crs)
-    cplan = plan(bathy, params)
+    hint = frame_hint(bathy, z_is_depth=z_is_depth, file_frame=file_frame)
+    try:
+        cplan = plan(bathy, params)
+    except AuvcoverError as exc:
+        if hint:
+            exc.hint = f"{exc.hint}; {hint}" if exc.hint else hint
+        raise
+    if hint:
+        cplan = replace(cplan, warnings=(hint, *cplan.warnings))
     stem = Path(source).stem if not source.startswith("builtin:") else source.split(":", 1)[1]
     mission = build_mission(
         bathy,

@@ -10,6 +10,7 @@ still has a closed intersection edge.
 
 from __future__ import annotations
 
+import enum
 from collections.abc import Callable
 
 import numpy as np
@@ -17,7 +18,14 @@ import numpy as np
 from ..errors import PlanningError
 from .types import PlanParams
 
-__all__ = ["validate_params", "delta_lambda", "candidate_levels", "select_levels"]
+__all__ = ["LevelOrder", "validate_params", "delta_lambda", "candidate_levels", "select_levels"]
+
+
+class LevelOrder(enum.StrEnum):
+    """Order of the levels (CLI ``--order``)."""
+
+    DEEPEST_FIRST = "deepest-first"
+    SHALLOWEST_FIRST = "shallowest-first"
 
 
 def validate_params(params: PlanParams) -> None:
@@ -72,7 +80,7 @@ def validate_params(params: PlanParams) -> None:
     for ok, where, what, value in checks:
         if not ok:
             raise PlanningError(f"{what}, got {value:g}", where=where)
-    if params.order not in ("deepest-first", "shallowest-first"):
+    if params.order not in tuple(LevelOrder):
         raise PlanningError(
             f"unknown order {params.order!r}",
             where="--order",

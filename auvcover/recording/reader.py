@@ -41,7 +41,7 @@ def _open_checked(path: Path) -> Any:
         raise RecordingError(
             "log file not found",
             where=str(path),
-            hint="check the LOG path (the file `auvcover run -o` wrote)",
+            hint="check the LOG argument: the path of a log written by `auvcover run`",
         )
     f = open(path, "rb")  # noqa: SIM115 - caller closes
     head = f.read(len(MAGIC))
