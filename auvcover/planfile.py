@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -19,14 +20,23 @@ from typing import Any
 
 import numpy as np
 
+from .bathymetry.core import Bathymetry
+from .errors import AuvcoverError
 from .fileio import atomic_path, atomic_write_text, check_output_path
 from .mission.build import build_mission, mission_text, planning_prior, relative_source
 from .mission.schema import Mission, apply_overrides, check_sonar_range
 from .planning.core import cone_bias_warnings, plan
-from .planning.geojson import plan_to_geojson
+from .planning.geojson import GeojsonCrs, check_geojson_crs, plan_to_geojson, prj_text
 from .planning.types import CoveragePlan, PlanParams
 
-__all__ = ["PlanResult", "plan_file", "plan_summary"]
+__all__ = [
+    "PlanResult",
+    "plan_file",
+    "plan_summary",
+    "LevelSummary",
+    "level_summaries",
+    "frame_hint",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -38,6 +48,94 @@ class PlanResult:
     mission_path: Path
     plot_path: Path | None
     geojson_path: Path | None
+    #: the ``.prj`` beside a ``--geojson-crs source`` GeoJSON (None otherwise)
+    prj_path: Path | None = None
+
+
+#: the reasons a piece of a level is dropped (planning.core's messages), in display order
+_DROP_REASONS = (
+    ("path(s) on the seabed", re.compile(r"of the seabed over")),
+    ("path(s) too short to follow", re.compile(r"too small to follow")),
+    ("contour(s) not followable at Ω", re.compile(r"edge near .* cannot be followed")),
+)
+_LEVEL = re.compile(r"^level (-?\d+(?:\.\d+)?) m: (.*)$")
+_PIECE = re.compile(
+    r"(path|edge) near \(([^)]*)\) m (?:\((\d+(?:\.\d+)?) m\)|only (\d+(?:\.\d+)?) m)"
+)
+
+
+@dataclass(frozen=True)
+class LevelSummary:
+    """What ``plan`` kept and dropped at one level (the CLI's per-level summary).
+
+    depth_m : level depth [m]. loops : (length [m], closed) of the kept loops.
+    contours : (closed, open) cross-section edges, None if the level was dropped whole.
+    dropped : reason → count of dropped pieces. no_path : the level has no followable path.
+    largest_dropped : the longest dropped piece's message when no kept loop is as long
+        (why the main island got no loop), else None. details : every dropped message.
+    """
+
+    depth_m: float
+    loops: tuple[tuple[float, bool], ...]
+    contours: tuple[int, int] | None
+    dropped: dict[str, int]
+    no_path: bool
+    largest_dropped: str | None
+    details: tuple[str, ...]
+
+
+def level_summaries(cplan: CoveragePlan) -> list[LevelSummary]:
+    """Per level (planned levels first, then the dropped ones, by depth): kept loops and the
+    dropped pieces counted by reason. Messages that name no level are not included."""
+    by_depth: dict[float, list[str]] = {}
+    for msg in cplan.dropped:
+        m = _LEVEL.match(msg)
+        if m:
+            by_depth.setdefault(round(float(m.group(1)), 2), []).append(m.group(2))
+    depths = [round(d, 2) for d in cplan.levels_m]
+    deepest_first = cplan.params.order == "deepest-first"
+    depths += sorted((d for d in by_depth if d not in depths), reverse=deepest_first)
+    out = []
+    for d in depths:
+        msgs = by_depth.get(d, [])
+        loops = tuple(
+            (float(lp.length_m), bool(lp.closed)) for lp in cplan.loops if round(lp.depth_m, 2) == d
+        )
+        idx = next((i for i, v in enumerate(cplan.levels_m) if round(v, 2) == d), None)
+        contours = (
+            tuple(cplan.edge_counts[idx])
+            if idx is not None and idx < len(cplan.edge_counts)
+            else None
+        )
+        counts: dict[str, int] = {}
+        kept_m = max((length for length, _c in loops), default=0.0)
+        # the main island's piece: a dropped path first (it was offset, then found on the
+        # seabed or too short), else a closed contour, else an open one; longer than any loop
+        ranked: list[tuple[int, float, str]] = []
+        for msg in msgs:
+            for label, pat in _DROP_REASONS:
+                if pat.search(msg):
+                    counts[label] = counts.get(label, 0) + 1
+                    break
+            piece = _PIECE.search(msg)
+            if piece:
+                length = float(piece.group(3) or piece.group(4))
+                rank = 0 if piece.group(1) == "path" else (1 if "closed edge" in msg else 2)
+                if length > kept_m:
+                    ranked.append((rank, -length, msg))
+        largest = min(ranked)[2] if ranked else None
+        out.append(
+            LevelSummary(
+                depth_m=d,
+                loops=loops,
+                contours=contours,  # type: ignore[arg-type]
+                dropped=counts,
+                no_path=any(m.startswith("no followable path") for m in msgs),
+                largest_dropped=largest,
+                details=tuple(msgs),
+            )
+        )
+    return out
 
 
 def plan_summary(cplan: CoveragePlan, mission_path: str | None = None) -> dict[str, Any]:
@@ -77,6 +175,26 @@ def plan_summary(cplan: CoveragePlan, mission_path: str | None = None) -> dict[s
     }
 
 
+def frame_hint(bathy: Bathymetry, *, z_is_depth: bool, file_frame: str) -> str | None:
+    """ "did you mean ...?" when the file's frame looks wrong, else None.
+
+    It looks wrong when all of the data is above the surface, or when more of the structure
+    rises above the surface than lies below it (a tank's floor read as its top: the CIRS pool
+    mesh without ``--file-frame ned`` rises 5 m and reaches 3.5 m deep).
+    """
+    shallow, deep = (float(v) for v in bathy.depth_range_m)
+    if not (deep <= 0.0 or -shallow > deep):
+        return None
+    options = []
+    if bathy.mesh is not None:
+        options.append("`--file-frame ned`" if file_frame == "enu" else "`--file-frame enu`")
+    options.append("`--z-is-depth`" if not z_is_depth else "z as elevation (no `--z-is-depth`)")
+    return (
+        f"the data reach {-shallow:.1f} m above the surface and {max(deep, 0.0):.1f} m below it: "
+        f"did you mean {' / '.join(options)}?"
+    )
+
+
 def plan_file(
     source: str,
     params: PlanParams,
@@ -87,6 +205,7 @@ def plan_file(
     file_frame: str = "enu",
     plot: str | os.PathLike[str] | None = None,
     geojson: str | os.PathLike[str] | None = None,
+    geojson_crs: GeojsonCrs | str = GeojsonCrs.wgs84,
     sonar_max_range_m: float | None = None,
     overrides: Sequence[str] = (),
 ) -> PlanResult:
@@ -95,7 +214,9 @@ def plan_file(
     Every output path is checked before any work, so a missing folder fails at once and
     nothing is written. Outputs are written atomically. ``overrides`` are ``KEY=VALUE``
     mission values (``--set``, see :func:`~auvcover.mission.schema.apply_overrides`),
-    validated before the bathymetry is read. The duration estimate uses the mission's speeds
+    validated before the bathymetry is read. ``geojson_crs``: WGS84 lon/lat (RFC 7946,
+    needs the bathymetry's CRS) or the source projection with a ``.prj`` beside the file.
+    The duration estimate uses the mission's speeds
     (``control.horizontal.sway_speed_mps``, ``vehicle.transit_speed_mps``, after
     ``overrides``): they replace ``params``' own.
     """
@@ -104,6 +225,7 @@ def plan_file(
     mission_path = check_output_path(output, "--output")
     plot_path = check_output_path(plot, "--plot") if plot else None
     geojson_path = check_output_path(geojson, "--geojson") if geojson else None
+    geojson_crs = GeojsonCrs(geojson_crs)
     base = Mission()
     if overrides:  # fail on a bad --set before the (possibly long) planning
         base = apply_overrides(Mission(), overrides, check_range=False)[0]
@@ -113,7 +235,17 @@ def plan_file(
         transit_speed_mps=base.vehicle.transit_speed_mps,
     )
     bathy = planning_prior(load(source, z_is_depth=z_is_depth, file_frame=file_frame), base)
-    cplan = plan(bathy, params)
+    if geojson_path is not None:  # an unusable CRS fails before the (possibly long) planning
+        check_geojson_crs(bathy.crs, geojson_crs)
+    hint = frame_hint(bathy, z_is_depth=z_is_depth, file_frame=file_frame)
+    try:
+        cplan = plan(bathy, params)
+    except AuvcoverError as exc:
+        if hint:
+            exc.hint = f"{exc.hint}; {hint}" if exc.hint else hint
+        raise
+    if hint:
+        cplan = replace(cplan, warnings=(hint, *cplan.warnings))
     stem = Path(source).stem if not source.startswith("builtin:") else source.split(":", 1)[1]
     mission = build_mission(
         bathy,
@@ -137,8 +269,13 @@ def plan_file(
         cplan = replace(cplan, warnings=(*cplan.warnings, *extra))
         mission = replace(mission, plan=cplan)
     text = mission_text(mission, comments)
+    prj_path = None
     if geojson_path is not None:
-        doc = plan_to_geojson(cplan, bathy.origin, bathy.crs)
+        doc = plan_to_geojson(cplan, bathy.origin, bathy.crs, geojson_crs)
+        if geojson_crs is GeojsonCrs.source and bathy.crs:
+            prj_path = atomic_write_text(
+                geojson_path.with_suffix(".prj"), prj_text(bathy.crs), "--geojson"
+            )
         atomic_write_text(geojson_path, json.dumps(doc), "--geojson")
     if plot_path is not None:
         from .report.plan_plot import plot_plan
@@ -153,4 +290,4 @@ def plan_file(
                 f"Δλ = {cplan.delta_lambda_m:.2f} m",
             )
     atomic_write_text(mission_path, text, "--output")
-    return PlanResult(cplan, mission, mission_path, plot_path, geojson_path)
+    return PlanResult(cplan, mission, mission_path, plot_path, geojson_path, prj_path)

@@ -3,7 +3,12 @@
 Foxglove well-known protobuf schemas where one fits (so a log opens in Foxglove's 3D panel),
 JSON with a JSON Schema for auvcover's own signals. Frames: ``map`` is an ENU display frame
 (Foxglove's 3D view is z-up), ``world`` is the simulator's local NED frame, ``base_link`` the
-true vehicle body (FRD). A static ``map``→``world`` transform rotates NED into ENU.
+true vehicle body (FRD), ``base_link_nav`` the body where the navigation estimate puts it
+(both children of ``world``; the gap between them is the navigation drift). A static
+``map``→``world`` transform rotates NED into ENU. Everything built from the navigation
+estimate is placed by it: the map cloud (``world`` coordinates as the vehicle believes them)
+and the sonar beams (``base_link_nav``). The world and prior meshes and the plan are in
+``world``.
 
 All angles in the log are radians and all lengths metres (SI, the unit in the key).
 """
@@ -21,6 +26,8 @@ __all__ = [
     "CHANNELS",
     "TRUTH_POSE",
     "NAV_POSE",
+    "TRUTH_TRACK",
+    "NAV_TRACK",
     "TF",
     "SONAR",
     "MAP",
@@ -38,13 +45,21 @@ __all__ = [
     "estimation_topic",
     "PROFILE",
     "META_SCHEMA_NAME",
+    "FRAME_TRUE",
+    "FRAME_NAV",
 ]
 
 PROFILE = "auvcover"
+#: the true vehicle body frame and the body frame of the navigation estimate (both FRD)
+FRAME_TRUE = "base_link"
+FRAME_NAV = "base_link_nav"
 META_SCHEMA_NAME = "auvcover.Meta"
 
 TRUTH_POSE = "/truth/pose"
 NAV_POSE = "/nav/pose"
+#: the true and estimated tracks so far, as line strips (one new entity per second)
+TRUTH_TRACK = "/truth/track"
+NAV_TRACK = "/nav/track"
 TF = "/tf"
 SONAR = "/sonar/beams"
 MAP = "/map/occupied"
@@ -247,6 +262,8 @@ def json_schema(name: str) -> dict[str, Any]:
 CHANNELS: dict[str, ChannelSpec] = {
     TRUTH_POSE: _proto(TRUTH_POSE, fm.PoseInFrame),
     NAV_POSE: _proto(NAV_POSE, fm.PoseInFrame),
+    TRUTH_TRACK: _proto(TRUTH_TRACK, fm.SceneUpdate),
+    NAV_TRACK: _proto(NAV_TRACK, fm.SceneUpdate),
     TF: _proto(TF, fm.FrameTransform),
     SONAR: _proto(SONAR, fm.LaserScan),
     MAP: _proto(MAP, fm.PointCloud),

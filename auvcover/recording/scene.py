@@ -6,21 +6,22 @@ had on board).
 
 from __future__ import annotations
 
-import io
 import os
 
 import trimesh
 
 from ..errors import RecordingError
 from . import registry as reg
+from .gltf import mesh_from_world_glb
 from .reader import iter_log_messages
 
 __all__ = ["mesh_from_glb", "scene_mesh"]
 
 
 def mesh_from_glb(data: bytes) -> trimesh.Trimesh:
-    """One mesh (node transforms applied) from glTF binary bytes."""
-    loaded = trimesh.load(io.BytesIO(bytes(data)), file_type="glb", force="mesh", process=False)
+    """The world mesh (NED, frame ``world``) of a logged glTF binary, placed as a viewer does
+    (:func:`auvcover.recording.gltf.mesh_from_world_glb`)."""
+    loaded = mesh_from_world_glb(data)
     if not isinstance(loaded, trimesh.Trimesh) or not len(loaded.faces):
         raise RecordingError("the log's world mesh is empty")
     return loaded
