@@ -316,8 +316,8 @@ class SafetyFilter:
             speed = float(np.hypot(self.current_ned[0], self.current_ned[1]))
             if speed > self.max_current and t > cfg.current_window_s:
                 self.abort_reason = (
-                    f"current {speed:.2f} m/s exceeds the sway authority left to hold the line "
-                    f"({self.max_current:.2f} m/s: safety.max_current_mps)"
+                    f"current {speed:.3f} m/s exceeds the sway authority left to hold the line "
+                    f"({self.max_current:.3f} m/s: safety.max_current_mps)"
                 )
                 self._abort_sent = True
         if not cfg.enabled:

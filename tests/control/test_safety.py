@@ -148,7 +148,7 @@ def test_current_is_estimated_and_too_much_of_it_aborts():
         assert bool(f.abort_reason) is aborts
         if aborts:
             assert "exceeds the sway authority" in f.abort_reason
-            assert "(0.20 m/s" in f.abort_reason  # max sway 0.5 - the follower's 0.3
+            assert "(0.200 m/s" in f.abort_reason  # max sway 0.5 - the follower's 0.3
 
 
 def test_disabled_filter_passes_the_setpoint_through():
