@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-__all__ = ["wrap_angle", "sphere_directions"]
+__all__ = ["wrap_angle", "sphere_directions", "yaw_rotation"]
 
 
 def wrap_angle(a: float) -> float:
@@ -33,3 +33,10 @@ def sphere_directions(n: int) -> np.ndarray:
     rho = np.sqrt(np.maximum(0.0, 1.0 - z * z))
     phi = i * math.pi * (3.0 - math.sqrt(5.0))
     return np.stack([rho * np.cos(phi), rho * np.sin(phi), z], axis=1)
+
+
+def yaw_rotation(psi: float) -> np.ndarray:
+    """(3, 3) rotation from the body frame (FRD) to NED for heading ``psi`` [rad]: a body
+    vector ``b`` is ``R @ b`` in NED; NED rows ``p`` are ``p @ R`` in the body frame."""
+    c, s = math.cos(psi), math.sin(psi)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])

@@ -59,6 +59,7 @@ from typing import Any
 
 import numpy as np
 
+from ..angles import yaw_rotation
 from ..config import field
 
 __all__ = ["SafetyConfig", "SafetyFilter", "Evidence", "stop_speed", "SOURCES"]
@@ -183,11 +184,6 @@ def stop_speed(gap_m: np.ndarray, accel_mps2: float, reaction_s: float) -> np.nd
     return np.where(g >= 0.0, pos, g / tr)
 
 
-def _rotation(psi: float) -> np.ndarray:
-    c, s = math.cos(psi), math.sin(psi)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
 class SafetyFilter:
     """Sensor- and prior-based governor of the velocity setpoint.
 
@@ -253,7 +249,7 @@ class SafetyFilter:
         cur = self._nu_model
         target = ref + (cur - ref) * self._decay
         self._nu_model = cur + np.clip(target - cur, -self._amax_dt, self._amax_dt)
-        meas = _rotation(psi_hat) @ (np.asarray(nu_dvl[:3], dtype=float) - self._nu_model)
+        meas = yaw_rotation(psi_hat) @ (np.asarray(nu_dvl[:3], dtype=float) - self._nu_model)
         meas[2] = 0.0  # the current is horizontal
         self.current_ned += self._alpha * (meas - self.current_ned)
 
@@ -269,7 +265,7 @@ class SafetyFilter:
         if not len(ev.points):
             z = np.zeros(0)
             return z, np.zeros((0, 3)), z, np.zeros(0, dtype=int)
-        rot = _rotation(float(eta_hat[3]))
+        rot = yaw_rotation(float(eta_hat[3]))
         body = (ev.points - np.asarray(eta_hat[:3], dtype=float)) @ rot
         a = np.abs(body)
         d = np.maximum(a - self.half, 0.0)
@@ -329,7 +325,7 @@ class SafetyFilter:
         self.min_gap_m = float(gap.min()) if len(gap) else math.inf
         acted_by = -1
         if len(gap):
-            rot = _rotation(float(eta_hat[3]))
+            rot = yaw_rotation(float(eta_hat[3]))
             cur_body = rot.T @ self.current_ned
             v = out[:3].copy()
             # the velocity loop lags the setpoint by its time constant: lead it, so that the

@@ -23,7 +23,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from ..angles import sphere_directions
+from ..angles import sphere_directions, yaw_rotation
 from ..control.safety import Evidence, SafetyConfig
 from ..raycast import MeshRayCaster
 
@@ -40,11 +40,6 @@ class OccupiedMap(Protocol):
     ) -> tuple[np.ndarray, np.ndarray]: ...
 
     def occupancy(self, points: np.ndarray) -> np.ndarray: ...
-
-
-def _rotation(psi: float) -> np.ndarray:
-    c, s = math.cos(psi), math.sin(psi)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 class EvidenceGatherer:
@@ -97,7 +92,7 @@ class EvidenceGatherer:
         """Remember the returns of a ping (body frame, at the ping's navigation pose) and the
         water each beam crossed on its way (from ``origin_body``, the sensor)."""
         if len(points_body):
-            rot = _rotation(float(eta_hat[3]))
+            rot = yaw_rotation(float(eta_hat[3]))
             if origin_body is not None:
                 o = np.asarray(eta_hat[:3], dtype=float) + rot @ np.asarray(origin_body, float)
                 hits = np.asarray(eta_hat[:3], dtype=float) + points_body @ rot.T
@@ -137,7 +132,7 @@ class EvidenceGatherer:
     def _gather(self, t: float, eta_hat: np.ndarray, local_map: OccupiedMap | None) -> None:
         cfg = self.cfg
         pts, src, zs, inf = [], [], [], []
-        rot = _rotation(float(eta_hat[3]))
+        rot = yaw_rotation(float(eta_hat[3]))
         pos = np.asarray(eta_hat[:3], dtype=float)
         if local_map is not None:
             box = self.half + cfg.lookahead_m

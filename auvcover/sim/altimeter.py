@@ -18,6 +18,7 @@ import math
 
 import numpy as np
 
+from ..angles import yaw_rotation
 from ..sensors import AltimeterConfig, AltimeterReading
 from .world import World
 
@@ -63,8 +64,7 @@ class Altimeter:
         """Fire all beams from the true pose ``true_eta`` (n, e, d [m], psi [rad])."""
         cfg = self.cfg
         self.next_t = max(self.next_t + self.period, t)
-        c, s = math.cos(float(true_eta[3])), math.sin(float(true_eta[3]))
-        rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        rot = yaw_rotation(float(true_eta[3]))
         origin = np.asarray(true_eta[:3], dtype=float) + rot @ self.mount
         dirs_w = self.dirs @ rot.T
         k = len(self.dirs)
