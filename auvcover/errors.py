@@ -23,6 +23,7 @@ __all__ = [
     "ReportError",
     "OutputError",
     "MissingExtraError",
+    "SweepError",
 ]
 
 EXIT_OK = 0
@@ -87,3 +88,8 @@ class OutputError(AuvcoverError):
 
 class MissingExtraError(AuvcoverError):
     """An optional dependency is missing; ``hint`` names the extra to install."""
+
+
+class SweepError(AuvcoverError):
+    """A campaign (``auvcover sweep``) is ill-defined: a seed range, a grid value, a world
+    spec, the results table or the Dask scheduler; raised before any run starts."""
