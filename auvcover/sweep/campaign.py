@@ -74,9 +74,7 @@ def connect(workers: int | None = None, scheduler: str | None = None) -> tuple[A
         if "://" not in scheduler:
             scheduler = f"tcp://{scheduler}"
         try:
-            client = distributed.Client(
-                scheduler, timeout=f"{CONNECT_TIMEOUT_S}s"
-            )
+            client = distributed.Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s")
         except (OSError, TimeoutError, ValueError) as exc:
             raise SweepError(
                 f"cannot reach the Dask scheduler: {' '.join(str(exc).split())[:200]}",
@@ -92,6 +90,7 @@ def connect(workers: int | None = None, scheduler: str | None = None) -> tuple[A
         threads_per_worker=1,
         processes=True,
         dashboard_address=None,
+        worker_dashboard_address=None,
         scheduler_port=0,
         silence_logs=logging.ERROR,
     )
@@ -172,7 +171,7 @@ def run_campaign(
         (campaign.out_dir / "worlds").mkdir(exist_ok=True)
     if not todo:
         table.flush(force=True)
-        return CampaignResult(table.ordered(), 0, len(campaign.runs), table)
+        return CampaignResult(table.complete_rows(), 0, len(campaign.runs), table)
     own = client is None
     cluster = None
     if own:
@@ -210,4 +209,4 @@ def run_campaign(
             client.close()
             if cluster is not None:
                 cluster.close()
-    return CampaignResult(table.ordered(), finished, len(campaign.runs) - len(todo), table)
+    return CampaignResult(table.complete_rows(), finished, len(campaign.runs) - len(todo), table)

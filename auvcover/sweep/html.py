@@ -39,10 +39,19 @@ def summary_rows(doc: dict[str, Any]) -> list[tuple[str, str]]:
         ("runs completing every loop", f"{_fmt(doc['completion_pct'], 1)} %"),
         ("loop completion", f"{_fmt(doc['loop_completion_pct'], 1)} %"),
         ("runs with a collision", str(doc["collision_runs"])),
-        ("near misses (per simulated hour)", f"{doc['near_misses']} ({_fmt(doc['near_misses_per_hour'], 2)})"),
+        (
+            "near misses (per simulated hour)",
+            f"{doc['near_misses']} ({_fmt(doc['near_misses_per_hour'], 2)})",
+        ),
         ("true error RMS over all samples [m]", _fmt(doc["true_rms_pooled_m"])),
-        ("true error p95 median / max over runs [m]", f"{_fmt(_d(doc, 'true_p95_m', 'median'))} / {_fmt(_d(doc, 'true_p95_m', 'max'))}"),
-        ("true error max median / max over runs [m]", f"{_fmt(_d(doc, 'true_max_m', 'median'))} / {_fmt(_d(doc, 'true_max_m', 'max'))}"),
+        (
+            "true error p95 median / max over runs [m]",
+            f"{_fmt(_d(doc, 'true_p95_m', 'median'))} / {_fmt(_d(doc, 'true_p95_m', 'max'))}",
+        ),
+        (
+            "true error max median / max over runs [m]",
+            f"{_fmt(_d(doc, 'true_max_m', 'median'))} / {_fmt(_d(doc, 'true_max_m', 'max'))}",
+        ),
         ("3D minimum clearance, worst run [m]", _fmt(_d(doc, "min_clearance_m", "min"))),
         ("time in recovery, mean per run [s]", _fmt(_d(doc, "recovery_s", "mean"), 1)),
         ("simulated time [h]", _fmt(doc["sim_time_h"], 2)),
@@ -132,7 +141,9 @@ def render_sweep_html(
     if fails:
         shown = fails[:_MAX_FAILURES]
         parts.append(
-            _table(["run", "why", "reproduce"], [[f["run_id"], f["why"], f["command"]] for f in shown])
+            _table(
+                ["run", "why", "reproduce"], [[f["run_id"], f["why"], f["command"]] for f in shown]
+            )
         )
         if len(fails) > len(shown):
             parts.append(

@@ -199,9 +199,7 @@ def parse_seeds(text: str, where: str = "--seeds") -> tuple[int, ...]:
         lo = int(m.group(1))
         hi = int(m.group(2)) if m.group(2) is not None else lo
         if hi < lo:
-            raise SweepError(
-                f"range {part!r} runs backwards", where=where, hint=f"write {hi}-{lo}"
-            )
+            raise SweepError(f"range {part!r} runs backwards", where=where, hint=f"write {hi}-{lo}")
         for s in range(lo, hi + 1):
             if s in seen:
                 raise SweepError(f"seed {s} is given twice", where=where)
@@ -361,9 +359,7 @@ def _plan_value(key: str, raw: str) -> Any:
         "file_frame": ("enu", "ned"),
     }[key]
     if v not in choices:
-        raise SweepError(
-            f"expected {' or '.join(choices)}, got {raw!r}", where=where
-        )
+        raise SweepError(f"expected {' or '.join(choices)}, got {raw!r}", where=where)
     return v
 
 

@@ -114,6 +114,11 @@ class ResultsTable:
         """Rows in campaign order."""
         return sorted(self.rows.values(), key=lambda r: int(r["index"]))
 
+    def complete_rows(self) -> list[dict[str, Any]]:
+        """Rows in campaign order with every column (None where a row has no value)."""
+        cols = self.columns()
+        return [{c: r.get(c) for c in cols} for r in self.ordered()]
+
     def columns(self) -> list[str]:
         seen: dict[str, None] = dict.fromkeys(_LEAD)
         seen.update(dict.fromkeys(self.param_keys))

@@ -172,7 +172,11 @@ def test_bad_worlds(spec, message):
 
 def test_file_and_builtin_worlds(repo):
     (w,) = parse_world("file:bathymetry/seamount.xyz", base=repo)
-    assert (w.kind, w.label, w.source) == ("file", "seamount", str(repo / "bathymetry/seamount.xyz"))
+    assert (w.kind, w.label, w.source) == (
+        "file",
+        "seamount",
+        str(repo / "bathymetry/seamount.xyz"),
+    )
     (b,) = parse_world("builtin:pier")
     assert (b.kind, b.label, b.source) == ("builtin", "pier", "builtin:pier")
 
@@ -193,7 +197,9 @@ def test_generated_worlds_parse():
 
 
 def test_plan_options():
-    params, extra = plan_arguments([("offset_m", "3"), ("aperture_deg", "90"), ("z_is_depth", "true")])
+    params, extra = plan_arguments(
+        [("offset_m", "3"), ("aperture_deg", "90"), ("z_is_depth", "true")]
+    )
     assert params.offset_m == 3.0
     assert params.aperture_rad == pytest.approx(1.5707963, rel=1e-6)
     assert extra == {"z_is_depth": True}
