@@ -151,3 +151,32 @@ def test_same_table_for_one_and_two_worker_processes(tiny):
         a.pop("log"), b.pop("log")
     assert s1 == s2
     assert len({r["log_bytes"] for r in r1}) > 1
+
+
+def test_generated_worlds_with_a_stand_in_generator(tiny, client, monkeypatch):
+    """The generate: path (write the .ply, plan it, fly it) against the generator's contract,
+    with a stand-in module: a 6 × 4 × 8 m block on a 20 m seabed patch, file coordinates."""
+    import sys
+    import types
+
+    import trimesh
+
+    def generate(kind, seed, *, seabed_depth_m=20.0, roughness_m=None):
+        block = trimesh.creation.box((6.0 + 0.5 * seed, 4.0, 8.0))
+        block.apply_translation((0.0, 0.0, -seabed_depth_m + 4.0))
+        bed = trimesh.creation.box((40.0, 40.0, 0.2))
+        bed.apply_translation((0.0, 0.0, -seabed_depth_m - 0.1))
+        return trimesh.util.concatenate([block, bed])
+
+    fake = types.ModuleType("auvcover.bathymetry.structures")
+    fake.KINDS = ("block",)
+    fake.generate = generate
+    monkeypatch.setitem(sys.modules, "auvcover.bathymetry.structures", fake)
+    c = tiny(missions=[], worlds=["generate:block:0-1"], seeds="0", duration_s=6.0)
+    assert [r.world.label for r in c.runs] == ["block-0000", "block-0001"]
+    rows = run_campaign(c, client=client).rows
+    assert [r["error"] for r in rows] == ["", ""]
+    assert [r["world_seed"] for r in rows] == [0, 1]
+    assert (c.out_dir / "worlds/block-0001.ply").is_file()
+    assert rows[1]["plan_command"].startswith("auvcover world generate block --seed 1 -o ")
+    assert rows[0]["sim_time_s"] == pytest.approx(6.0)
