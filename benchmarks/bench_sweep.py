@@ -10,7 +10,9 @@ The campaign is the pier mission and the C-object transect, each over the seeds 
 local cluster of N worker processes, waits until the workers have imported auvcover, then
 times :func:`auvcover.sweep.run_campaign` from the first submission to the last row (the
 cluster's start-up, a fixed cost of a few seconds, is printed apart). The machine is shared,
-so the repeats alternate 1 and 2 workers and the spread is printed.
+so the repeats alternate 1 and 2 workers and the spread is printed, with the CPU time the
+runs got (``cpu_time_s`` of the rows over the wall time: the cores obtained): on a loaded
+machine 2 workers cannot be faster than the CPU they get.
 """
 
 from __future__ import annotations
@@ -33,8 +35,9 @@ def _warm() -> int:
     return 1
 
 
-def once(workers: int, seeds: str, folder: Path) -> tuple[float, float, int]:
-    """(start-up [s], campaign [s], runs) of one campaign on a fresh local cluster."""
+def once(workers: int, seeds: str, folder: Path) -> tuple[float, float, int, float, float]:
+    """(start-up [s], campaign [s], runs, CPU time of the runs [s], CPU time of this process:
+    scheduler, client and table [s]) of one campaign on a fresh local cluster."""
     campaign = build_campaign(
         [str(REPO / "missions/pier.yaml"), str(REPO / "missions/c_object.yaml")],
         [],
@@ -48,16 +51,16 @@ def once(workers: int, seeds: str, folder: Path) -> tuple[float, float, int]:
     client, cluster = connect(workers)
     try:
         client.run(_warm)
-        t1 = time.perf_counter()
+        t1, c1 = time.perf_counter(), time.process_time()
         res = run_campaign(campaign, client=client)
-        t2 = time.perf_counter()
+        t2, c2 = time.perf_counter(), time.process_time()
     finally:
         client.close()
         cluster.close()
     errors = [r["error"] for r in res.rows if r["error"]]
     if errors:
         raise SystemExit(f"a run failed: {errors[0]}")
-    return t1 - t0, t2 - t1, len(res.rows)
+    return t1 - t0, t2 - t1, len(res.rows), sum(r["cpu_time_s"] for r in res.rows), c2 - c1
 
 
 def main() -> None:
@@ -66,17 +69,22 @@ def main() -> None:
     ap.add_argument("--seeds", default="0-11")
     args = ap.parse_args()
     rate: dict[int, list[float]] = {1: [], 2: []}
+    cores: dict[int, list[float]] = {1: [], 2: []}
     with tempfile.TemporaryDirectory() as tmpd:
         for rep in range(args.repeats):
             for n in (1, 2):
-                start, wall, runs = once(n, args.seeds, Path(tmpd) / f"r{rep}w{n}")
+                start, wall, runs, cpu, drv = once(n, args.seeds, Path(tmpd) / f"r{rep}w{n}")
                 rate[n].append(runs / wall * 3600.0)
+                cores[n].append(cpu / wall)
                 print(
                     f"repeat {rep}: {n} worker(s): {runs} runs in {wall:.1f} s "
-                    f"({rate[n][-1]:.0f} runs/h; cluster start-up {start:.1f} s)",
+                    f"({rate[n][-1]:.0f} runs/h; CPU of the runs {cpu:.1f} s = "
+                    f"{cores[n][-1]:.2f} cores obtained; scheduler + client + table "
+                    f"{drv:.1f} s CPU; cluster start-up {start:.1f} s)",
                     flush=True,
                 )
     ratios = [b / a for a, b in zip(rate[1], rate[2], strict=True)]
+    got = [b / a for a, b in zip(cores[1], cores[2], strict=True)]
     for n in (1, 2):
         r = rate[n]
         print(
@@ -86,6 +94,11 @@ def main() -> None:
     print(
         f"speed-up 2 vs 1 worker: median {statistics.median(ratios):.2f}x "
         f"(per repeat: {', '.join(f'{x:.2f}' for x in ratios)}; target >= 1.8x)"
+    )
+    print(
+        f"CPU obtained 2 vs 1 worker: median {statistics.median(got):.2f}x "
+        f"(per repeat: {', '.join(f'{x:.2f}' for x in got)}): the speed-up the machine's "
+        "load allowed"
     )
 
 

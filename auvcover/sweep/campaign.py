@@ -202,10 +202,10 @@ def run_campaign(
                 progress(finished, len(todo), row)
     finally:
         table.flush(force=True)
+        pending = [f for f in futures if not f.done()]
+        if pending:  # Ctrl-C: what has not finished is dropped (resume flies it)
+            client.cancel(pending)
         if own:
-            pending = [f for f in futures if not f.done()]
-            if pending:
-                client.cancel(pending)
             client.close()
             if cluster is not None:
                 cluster.close()

@@ -9,7 +9,9 @@ how runs fall on workers.
 A run records its log to a temporary file (or ``logs/`` with ``keep_logs``) and the row
 takes the report's headline figures from it (:func:`auvcover.report.report` without the
 world: no coverage): the true distance error's RMS / p95 / max, time per behaviour. An
-exception inside a run becomes the row's ``error``; the campaign goes on.
+exception inside a run becomes the row's ``error``; the campaign goes on. ``cpu_time_s`` is
+the worker's CPU time for the run (simulation, log and report), a measure of its cost that
+does not depend on how loaded the machine is.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import copy
 import json
 import os
 import tempfile
+import time
 from collections import OrderedDict
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
@@ -217,11 +220,13 @@ def execute_run(
         mission = _mission(spec.mission_path)
         if spec.overrides:
             mission, _ = apply_overrides(mission, spec.overrides)
+        cpu0 = time.process_time()
         with tempfile.TemporaryDirectory(prefix="auvcover-sweep-") as tmp:
             keep = logs_dir is not None
             log_path = Path(logs_dir if keep else tmp) / f"{spec.index:06d}.mcap"
             res = _simulate(mission, log_path, spec.seed, spec.duration_s)
             head = _headline(log_path)
+        cpu_s = time.process_time() - cpu0
     except Exception as exc:  # noqa: BLE001 - a crashed run is a row, not a dead campaign
         return error_row(spec, _one_line(exc))
     row = base_row(spec)
@@ -235,4 +240,5 @@ def execute_run(
     row.update(out)
     row["completed"] = bool(not res.aborted and res.completed_loops >= res.planned_loops)
     row.update(head)
+    row["cpu_time_s"] = round(cpu_s, 3)
     return row

@@ -12,7 +12,7 @@ the run finished), ``completed`` (all loops, not aborted), every
 :class:`~auvcover.sim.runner.MissionResult` field (``name``/``type`` as ``mission_name`` /
 ``mission_type``; ``event_counts`` as JSON) and the report's headline figures
 (``true_rms_m``, ``true_p95_m``, ``true_max_m``, ``est_*``, ``recovery_s``,
-``profile_lost_s``, ``time_per_behaviour_s`` as JSON). Only :data:`WALL_CLOCK_COLUMNS`
+``profile_lost_s``, ``time_per_behaviour_s`` as JSON), ``cpu_time_s``. Only :data:`WALL_CLOCK_COLUMNS`
 depend on the machine; every other column is the same for any number of workers.
 """
 
@@ -28,8 +28,8 @@ from ..fileio import atomic_path
 
 __all__ = ["ResultsTable", "WALL_CLOCK_COLUMNS", "FLUSH_PERIOD_S", "PARQUET", "CSV"]
 
-#: columns measured on the wall clock: the only ones that differ between identical campaigns
-WALL_CLOCK_COLUMNS = ("wall_time_s", "real_time_factor")
+#: columns measured on the machine's clocks: the only ones that differ between identical campaigns
+WALL_CLOCK_COLUMNS = ("wall_time_s", "real_time_factor", "cpu_time_s")
 #: the files are rewritten at most this often while rows come in [s]
 FLUSH_PERIOD_S = 1.0
 PARQUET = "runs.parquet"

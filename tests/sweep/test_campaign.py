@@ -180,3 +180,21 @@ def test_generated_worlds_with_a_stand_in_generator(tiny, client, monkeypatch):
     assert (c.out_dir / "worlds/block-0001.ply").is_file()
     assert rows[1]["plan_command"].startswith("auvcover world generate block --seed 1 -o ")
     assert rows[0]["sim_time_s"] == pytest.approx(6.0)
+
+
+def test_ctrl_c_keeps_the_finished_rows(tiny, client):
+    c = tiny(seeds="0-3", duration_s=5.0)
+
+    def interrupt(done, todo, row):
+        if done == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_campaign(c, client=client, progress=interrupt)
+    table = ResultsTable(c.out_dir)
+    table.load()
+    assert len(table.rows) == 2
+    assert all(r["error"] == "" for r in table.rows.values())
+    res = run_campaign(c, client=client, resume=True)
+    assert (res.ran, res.skipped) == (2, 2)
+    assert [r["seed"] for r in res.rows] == [0, 1, 2, 3]
