@@ -98,10 +98,16 @@ def main() -> None:
     )
     if not kinds:
         print("note: auvcover.bathymetry.structures is missing: shipped missions only")
+    parts = []
+    if kinds:
+        parts.append(
+            f"kinds {', '.join(kinds)} x world seeds {first}-{first + n_worlds - 1} x "
+            f"Ω {args.omegas} m x run seeds {seeds}"
+        )
+    if missions:
+        parts.append(f"{len(missions)} shipped missions x run seeds {seeds}")
     print(
-        f"robustness ({mode}): {len(campaign.runs)} runs: kinds {', '.join(kinds) or 'none'} x "
-        f"world seeds {first}-{first + n_worlds - 1} x Ω {args.omegas} m x run seeds {seeds}"
-        f"{', shipped missions x run seeds ' + seeds if missions else ''}; folder {out}",
+        f"robustness ({mode}): {len(campaign.runs)} runs: {'; '.join(parts)}; folder {out}",
         flush=True,
     )
     t0 = time.perf_counter()
