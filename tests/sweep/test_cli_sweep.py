@@ -65,3 +65,29 @@ def test_gates_json_and_existing_table(repo, tmp_path):
     assert json.loads(resumed.stdout)["runs"] == 2
     bad_key = _invoke([*base, "--resume", "-q", "--fail-if", "no_such_figure>0"])
     assert bad_key.exit_code == 2 and "unknown key 'no_such_figure'" in bad_key.stderr
+
+
+def test_existing_cluster_by_address(repo, tmp_path, client):
+    """--scheduler: the runs go to the cluster at that address (here an in-process one)."""
+    out = tmp_path / "camp"
+    res = _invoke(
+        [
+            str(repo / "missions/c_object.yaml"),
+            "--seeds",
+            "0-1",
+            "--duration-s",
+            "4",
+            "-o",
+            str(out),
+            "--scheduler",
+            client.scheduler.address,
+            "--json",
+        ]
+    )
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.stdout)["runs"] == 2
+    both = _invoke(
+        [str(repo / "missions/c_object.yaml"), "-o", str(tmp_path / "x"), "-q"]
+        + ["--scheduler", client.scheduler.address, "--workers", "2"]
+    )
+    assert both.exit_code == 2 and "--workers" in both.stderr
