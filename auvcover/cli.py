@@ -616,7 +616,9 @@ def demo_cmd(
 @handle_errors
 def sweep_cmd(
     missions: list[str] | None = typer.Argument(  # noqa: B008 - typer declares arguments this way
-        None, help="Mission files flown as they are (plan included); optional with --worlds."
+        None,
+        metavar="[MISSION]...",
+        help="Mission files flown as they are (plan included); optional with --worlds.",
     ),
     worlds: list[str] | None = typer.Option(  # noqa: B008
         None,

@@ -440,16 +440,10 @@ def _slug(options: Sequence[tuple[str, str]]) -> str:
 
 
 def _plan_job(world: WorldSpec, options: tuple[tuple[str, str], ...], worlds_dir: Path) -> PlanJob:
-    ply = None
-    if world.kind == "generate":
-        ply = str(worlds_dir / f"{world.label}.ply")
-        source = ply
-    elif world.kind == "file":
-        source = world.source
-    else:
-        source = world.source  # builtin:NAME
+    ply = str(worlds_dir / f"{world.label}.ply") if world.kind == "generate" else None
+    source = ply or world.source  # the written mesh, the file, or builtin:NAME
     mission = str(worlds_dir / f"{world.label}{_slug(options)}.yaml")
-    plan = ["auvcover", "plan", _shown(source) if ply or world.kind == "file" else source]
+    plan = ["auvcover", "plan", source if world.kind == "builtin" else _shown(source)]
     plan += ["-o", _shown(mission), "--name", world.label, *_plan_flags(options)]
     command = shlex.join(plan)
     if ply is not None:
