@@ -92,9 +92,9 @@ def _group_table(group: dict[str, Any]) -> str:
 
 
 def _per_run(rows: Sequence[dict[str, Any]], key: str) -> list[float]:
-    from .summary import _value
+    from .summary import run_value
 
-    return [v for r in rows if not r.get("error") and (v := _value(r, key)) is not None]
+    return [v for r in rows if not r.get("error") and (v := run_value(r, key)) is not None]
 
 
 def render_sweep_html(

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["RUN_METRICS", "summarize", "group_parameters", "failures"]
+__all__ = ["RUN_METRICS", "summarize", "group_parameters", "failures", "run_value"]
 
 #: per-run figures whose distribution over runs the summary gives
 RUN_METRICS = (
@@ -52,7 +52,9 @@ def _ok(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     return [r for r in rows if not r.get("error")]
 
 
-def _value(r: dict[str, Any], key: str) -> float | None:
+def run_value(r: dict[str, Any], key: str) -> float | None:
+    """A row's figure ``key`` as a finite float (``loop_completion``: loops completed /
+    planned), or None."""
     if key == "loop_completion":
         planned = _num(r.get("planned_loops"))
         done = _num(r.get("completed_loops"))
@@ -104,7 +106,7 @@ def _stats(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
     }
     for key in RUN_METRICS:
         name = f"{key}_per_run" if key in ("near_misses", "collisions") else key
-        out[name] = _dist([v for r in ok if (v := _value(r, key)) is not None])
+        out[name] = _dist([v for r in ok if (v := run_value(r, key)) is not None])
     return out
 
 
