@@ -1,7 +1,7 @@
 """Typed configuration sections with validation: the machinery behind ``mission.yaml``.
 
 Each section of a mission (``vehicle``, ``sonar``, ``control`` …) is a frozen dataclass that
-lives in the package owning the concern (``sim/config.py``, ``control/config.py`` …), so each
+lives in the package owning the concern (``sensors.py``, ``control/config.py`` …), so each
 default is written exactly once. Field names carry their unit (``offset_m``, ``aperture_deg``);
 degrees appear only here, at the edge, and consumers convert with :func:`numpy.radians`.
 
