@@ -48,6 +48,43 @@ class BathymetryTolerances:
         "shifted to a local origin at the data's south-west corner, rounded down to whole metres",
         gt=0.0,
     )
+    max_line_bytes: int = field(
+        1 << 20,
+        doc="a text line (XYZ row, ESRI ASCII header or row) longer than this is refused: the "
+        "file is not bathymetry text, and reading on would hold it whole in memory",
+        gt=0,
+    )
+    max_coordinate_m: float = field(
+        1e8,
+        doc="a horizontal coordinate larger than this in magnitude is refused (no projected "
+        "CRS reaches it: the Earth's circumference is 4e7 m)",
+        gt=0.0,
+    )
+    max_depth_m: float = field(
+        12_000.0,
+        doc="a depth or elevation larger than this in magnitude is refused (the deepest sea "
+        "is 11 km)",
+        gt=0.0,
+    )
+    max_grid_cells: int = field(
+        200_000_000,
+        doc="an ESRI ASCII header announcing more cells than this is refused before reading",
+        gt=0,
+    )
+    nodata_values: tuple[float, ...] = field(
+        (
+            -9999.0,
+            -99999.0,
+            9999.0,
+            99999.0,
+            -32768.0,
+            -32767.0,
+            3.4028234663852886e38,
+            -3.4028234663852886e38,
+        ),
+        doc="z values that are common no-data sentinels: an XYZ file holding them is refused "
+        "(XYZ marks no-data by leaving the point out)",
+    )
     solid_base_below_m: float = field(
         1.0,
         doc="default depth of a solid's flat base below the deepest point",

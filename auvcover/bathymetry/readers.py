@@ -17,10 +17,12 @@ File frames
 
 from __future__ import annotations
 
+import errno
 import logging
 import math
 import os
 import re
+import stat
 import warnings
 from pathlib import Path
 
@@ -66,14 +68,111 @@ _DEPTH_HINT = "pass --z-is-depth (z_is_depth: true) if z is depth, positive down
 
 
 def _check_readable(path: Path) -> None:
-    if not path.exists():
-        raise BathymetryError("file not found", where=str(path), hint="check the path")
-    if path.is_dir():
+    try:
+        st = path.stat()
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise BathymetryError(
+                "symbolic link loop (the link points back to itself)",
+                where=str(path),
+                hint="point the link at the file",
+            ) from None
+        if path.is_symlink():
+            raise BathymetryError(
+                "broken symbolic link (its target does not exist)", where=str(path)
+            ) from None
+        raise BathymetryError("file not found", where=str(path), hint="check the path") from None
+    if stat.S_ISDIR(st.st_mode):
         raise BathymetryError("is a folder, expected a bathymetry file", where=str(path))
+    if not stat.S_ISREG(st.st_mode):
+        raise BathymetryError("is not a regular file (a device, pipe or socket)", where=str(path))
     if not os.access(path, os.R_OK):
         raise BathymetryError("file is not readable (permissions)", where=str(path))
-    if path.stat().st_size == 0:
+    if st.st_size == 0:
         raise BathymetryError("file is empty", where=str(path))
+
+
+def _quote(text: str, limit: int = 60) -> str:
+    """``repr`` of user text, cut to ``limit`` characters (an error message stays one line)."""
+    return repr(text if len(text) <= limit else text[:limit] + "…")
+
+
+#: bytes read at a time by :func:`_scan_text`
+_SCAN_CHUNK = 1 << 19
+
+
+def _scan_text(path: Path, tol: BathymetryTolerances) -> None:
+    """One bounded-memory pass over a text file before it is parsed.
+
+    Refuses, with the line, a file holding NUL bytes (binary data; UTF-16 is named as such)
+    or a line longer than about ``tol.max_line_bytes`` (a file with no line breaks would be
+    read whole by a line parser). Reads blocks of at most ``tol.max_line_bytes / 2``; the
+    cost is a few memchr passes (about 10 ms on a 28 MB grid).
+    """
+    src = str(path)
+    block = max(1, min(_SCAN_CHUNK, tol.max_line_bytes // 2))
+    line_no = 1
+    run = 0  # bytes since the last line break
+    with path.open("rb") as fh:
+        head = True
+        while True:
+            chunk = fh.read(block)
+            if not chunk:
+                break
+            if head:
+                head = False
+                le = len(chunk) >= 4 and chunk[0] and not chunk[1] and chunk[2] and not chunk[3]
+                be = len(chunk) >= 4 and not chunk[0] and chunk[1] and not chunk[2] and chunk[3]
+                utf16 = chunk.startswith((b"\xff\xfe", b"\xfe\xff")) or le or be
+                if utf16:
+                    raise BathymetryError(
+                        "UTF-16 text; expected UTF-8 or ASCII text",
+                        where=src,
+                        hint="save it as UTF-8, e.g. iconv -f UTF-16 -t UTF-8",
+                    )
+            nul = chunk.find(b"\0")
+            if nul >= 0:
+                at = line_no + chunk.count(b"\n", 0, nul)
+                raise BathymetryError(
+                    "binary data (a NUL byte), not bathymetry text",
+                    where=f"{src}:{at}",
+                    hint="check that this is the right file",
+                )
+            first = chunk.find(b"\n")
+            if first < 0:
+                run += len(chunk)
+            else:
+                run = len(chunk) - 1 - chunk.rfind(b"\n")
+                line_no += chunk.count(b"\n")
+            if run > tol.max_line_bytes:
+                raise BathymetryError(
+                    f"line {line_no} is longer than {tol.max_line_bytes} bytes: not bathymetry "
+                    "text",
+                    where=f"{src}:{line_no}",
+                    hint="check that this is the right file",
+                )
+
+
+def _check_extent(
+    north: np.ndarray, east: np.ndarray, depth: np.ndarray, where: str, tol: BathymetryTolerances
+) -> None:
+    """Refuse coordinates no real survey has (1e15 m offsets, 1e300): they break the local
+    frame's float precision and the geometry downstream."""
+    for name, values, bound in (
+        ("north", north, tol.max_coordinate_m),
+        ("east", east, tol.max_coordinate_m),
+        ("depth", depth, tol.max_depth_m),
+    ):
+        values = np.asarray(values, dtype=float)
+        big = np.abs(values) > bound
+        if big.any():
+            v = float(values[np.flatnonzero(big)[0]])
+            raise BathymetryError(
+                f"{name} coordinate {v:g} m is beyond ±{bound:g} m: not a plausible "
+                "position in metres",
+                where=where,
+                hint="check the units and the column order: x y z in metres",
+            )
 
 
 def read_prj(path: Path) -> str | None:
@@ -137,6 +236,7 @@ def _grid_bathymetry(
         north, east, depth = u, v, depth.T
     if np.all(np.isnan(depth)):
         raise BathymetryError("grid has no valid node (all NODATA)", where=source)
+    _check_extent(north, east, depth[np.isfinite(depth)], source, tol)
     origin = _local_origin(east, north, tol)
     return Bathymetry(
         source=source,
@@ -164,13 +264,32 @@ def _split_line(line: str) -> list[str]:
     return [t for t in _SPLIT.split(body) if t] if body else []
 
 
+#: a file whose first data line comes later than this is refused (bounded time on text
+#: that is not bathymetry)
+_MAX_HEADER_LINES = 1000
+
+
 def _find_header(path: Path) -> tuple[int, str | None]:
     """Lines before the first data line (header or comments) and the delimiter to use."""
     with path.open("r", encoding="utf-8", errors="replace") as fh:
         for i, line in enumerate(fh):
+            if i >= _MAX_HEADER_LINES:
+                raise BathymetryError(
+                    f"no data line in the first {_MAX_HEADER_LINES} lines (only header, "
+                    "comments or blank lines)",
+                    where=str(path),
+                    hint="a data line is x y z separated by spaces or commas",
+                )
             tokens = _split_line(line)
             if not tokens:
                 continue
+            body = line.split("#", 1)[0]
+            if ";" in body:
+                raise BathymetryError(
+                    "fields are separated by ';'; expected spaces, tabs or commas",
+                    where=f"{path}:{i + 1}",
+                    hint="replace ';' by ',' and decimal commas by '.'",
+                )
             if _parse_numbers(tokens[:1]) is None:
                 continue  # a header line: its first field is not a number
             if len(tokens) < 3:
@@ -180,8 +299,7 @@ def _find_header(path: Path) -> tuple[int, str | None]:
                 )
             if _parse_numbers(tokens[:3]) is None:
                 bad = next(t for t in tokens[:3] if _parse_numbers([t]) is None)
-                raise BathymetryError(f"not a number: {bad!r}", where=f"{path}:{i + 1}")
-            body = line.split("#", 1)[0]
+                raise BathymetryError(f"not a number: {_quote(bad)}", where=f"{path}:{i + 1}")
             return i, ("," if "," in body else None)
     raise BathymetryError("no data line (only header, comments or blank lines)", where=str(path))
 
@@ -214,7 +332,7 @@ def _locate_bad_line(path: Path, skip: int) -> BathymetryError | None:
                     )
                 for t in tokens[:3]:
                     if _parse_numbers([t]) is None:
-                        return BathymetryError(f"not a number: {t!r}", where=where)
+                        return BathymetryError(f"not a number: {_quote(t)}", where=where)
     except UnicodeDecodeError as exc:
         with path.open("rb") as fh:
             line_no = fh.read(exc.start).count(b"\n") + 1
@@ -222,8 +340,9 @@ def _locate_bad_line(path: Path, skip: int) -> BathymetryError | None:
     return None
 
 
-def _load_points(path: Path) -> tuple[np.ndarray, int]:
+def _load_points(path: Path, tol: BathymetryTolerances) -> tuple[np.ndarray, int]:
     """(n, 3) float x, y, z of an XYZ text file, and the number of lines before the data."""
+    _scan_text(path, tol)
     skip, delimiter = _find_header(path)
     try:
         with warnings.catch_warnings():
@@ -242,7 +361,9 @@ def _load_points(path: Path) -> tuple[np.ndarray, int]:
         bad = _locate_bad_line(path, skip)
         if bad is not None:
             raise bad from None
-        raise BathymetryError(f"cannot parse XYZ text: {exc}", where=str(path)) from None
+        raise BathymetryError(
+            f"cannot parse XYZ text: {_quote(str(exc), 120)}", where=str(path)
+        ) from None
     return pts, skip
 
 
@@ -276,7 +397,7 @@ def read_xyz(
     path = Path(path)
     _check_readable(path)
     _check_frame(file_frame)
-    pts, skip = _load_points(path)
+    pts, skip = _load_points(path, tol)
     src = str(path)
     n = pts.shape[0]
     bad = ~np.all(np.isfinite(pts), axis=1)
@@ -291,6 +412,17 @@ def read_xyz(
     if n < 3:
         raise BathymetryError(f"only {n} point(s); at least 3 are needed", where=src)
     u, v, z = pts[:, 0], pts[:, 1], pts[:, 2]
+    sentinel = np.isin(z, tol.nodata_values)
+    if sentinel.any():
+        row = int(np.flatnonzero(sentinel)[0])
+        line = _data_line_numbers(path, skip)[row]
+        raise BathymetryError(
+            f"z = {z[row]:g} on {int(sentinel.sum())} line(s) is a common no-data value, not "
+            "a depth",
+            where=f"{src}:{line}",
+            hint="remove those lines: XYZ marks no-data by leaving the point out",
+        )
+    _check_extent(v, u, z, src, tol)
     if is_collinear(pts[:, :2]):
         raise BathymetryError(
             "all points lie on one line in the horizontal plane; a surface needs an area",
@@ -424,34 +556,49 @@ def read_asc(
     _check_readable(path)
     _check_frame(file_frame)
     src = str(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        bad = _locate_bad_line(path, 0)
-        raise bad if bad is not None else BathymetryError("not a text file", where=src) from None
-    lines = text.splitlines()
+    _scan_text(path, tol)
     header: dict[str, float] = {}
     first = 0
-    for i, line in enumerate(lines):
-        tokens = line.split()
-        if not tokens:
+    with path.open("r", encoding="utf-8", errors="replace") as fh:
+        for i, line in enumerate(fh):
+            tokens = line.split()
+            if not tokens:
+                first = i + 1
+                continue
+            if _parse_numbers(tokens[:1]) is not None:
+                break
+            key = tokens[0].lower()
+            if key not in _ASC_KEYS or len(tokens) != 2 or _parse_numbers(tokens[1:]) is None:
+                raise BathymetryError(
+                    f"bad ESRI ASCII header line {_quote(line.strip())}", where=f"{src}:{i + 1}"
+                )
+            header[key] = float(tokens[1])
             first = i + 1
-            continue
-        if _parse_numbers(tokens[:1]) is not None:
-            break
-        key = tokens[0].lower()
-        if key not in _ASC_KEYS or len(tokens) != 2 or _parse_numbers(tokens[1:]) is None:
-            raise BathymetryError(
-                f"bad ESRI ASCII header line {line.strip()!r}", where=f"{src}:{i + 1}"
-            )
-        header[key] = float(tokens[1])
-        first = i + 1
     for key in ("ncols", "nrows"):
         if key not in header:
             raise BathymetryError(f"ESRI ASCII header lacks {key}", where=src)
+    if not all(
+        header[k].is_integer() and 0 <= header[k] <= tol.max_grid_cells for k in ("ncols", "nrows")
+    ):
+        raise BathymetryError(
+            f"ncols {header['ncols']:g} and nrows {header['nrows']:g} must be whole numbers",
+            where=src,
+        )
     ncols, nrows = int(header["ncols"]), int(header["nrows"])
     if ncols < 2 or nrows < 2:
         raise BathymetryError(f"grid is {ncols}×{nrows}; at least 2×2 is needed", where=src)
+    size = path.stat().st_size
+    if ncols * nrows > tol.max_grid_cells or 2 * ncols * nrows > size + 1:
+        # every value takes at least two bytes ("0 "): the header promises more than the file
+        raise BathymetryError(
+            f"the header announces {ncols}×{nrows} = {ncols * nrows} values, more than "
+            + (
+                f"the {tol.max_grid_cells} cells a grid may have"
+                if ncols * nrows > tol.max_grid_cells
+                else f"a file of {size} bytes can hold"
+            ),
+            where=src,
+        )
     dx = header.get("cellsize", header.get("dx"))
     dy = header.get("cellsize", header.get("dy"))
     if dx is None or dy is None or not (dx > 0 and dy > 0):
@@ -462,17 +609,29 @@ def read_asc(
         x0, y0 = header["xllcorner"] + 0.5 * dx, header["yllcorner"] + 0.5 * dy
     else:
         raise BathymetryError("ESRI ASCII header lacks xllcorner/yllcorner", where=src)
-    body = lines[first:]
     try:
-        values = np.array(" ".join(body).split(), dtype=float)
-    except ValueError:
-        for i, line in enumerate(body):
+        with path.open("r", encoding="utf-8") as fh:
+            for _ in range(first):
+                fh.readline()
+            body = fh.read()
+    except UnicodeDecodeError:
+        bad = _locate_bad_line(path, 0)
+        raise bad if bad is not None else BathymetryError("not a text file", where=src) from None
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            values = np.fromstring(body, dtype=float, sep=" ")
+    except (ValueError, DeprecationWarning):
+        values = None
+    if values is None:
+        for i, line in enumerate(body.splitlines()):
             for t in line.split():
                 if _parse_numbers([t]) is None:
                     raise BathymetryError(
-                        f"not a number: {t!r}", where=f"{src}:{first + i + 1}"
+                        f"not a number: {_quote(t)}", where=f"{src}:{first + i + 1}"
                     ) from None
-        raise
+        raise BathymetryError("cannot read the grid values", where=src)
+    del body
     if values.size != ncols * nrows:
         raise BathymetryError(
             f"expected {nrows}×{ncols} = {nrows * ncols} values, found {values.size}", where=src
@@ -614,6 +773,7 @@ def read_mesh(
             faces = faces[:, ::-1]  # swapping x and y alone is a reflection
     else:
         north, east, depth = v[:, 0], v[:, 1], v[:, 2]
+    _check_extent(north, east, depth, src, tol)
     origin = _local_origin(east, north, tol)
     vertices = np.column_stack([north - origin[1], east - origin[0], depth])
     mesh = trimesh.Trimesh(vertices, faces, process=False)
