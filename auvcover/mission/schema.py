@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import re
+import unicodedata
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -37,7 +38,12 @@ __all__ = [
     "dump_mission",
     "apply_overrides",
     "check_sonar_range",
+    "check_mission_limits",
+    "check_run_budget",
+    "check_world_source",
     "sonar_range_needed",
+    "MAX_SIMULATED_STEPS",
+    "MAX_RAYS_PER_S",
     "SECTIONS",
 ]
 
@@ -218,6 +224,22 @@ def mission_from_mapping(data: Any, *, where: str, base_dir: Path) -> Mission:
         raise MissionError(
             "expected [easting, northing, elevation] in metres", where=f"{where}:origin"
         ) from None
+    if not np.all(np.isfinite(origin_arr)):
+        raise MissionError(
+            f"expected finite numbers, got {origin_arr.tolist()}", where=f"{where}:origin"
+        )
+    name = data.get("name", "mission")
+    if not isinstance(name, str) or not name.strip():
+        raise MissionError(
+            f"expected a non-empty text, got {_short(name)} ({type(name).__name__})",
+            where=f"{where}:name",
+            hint='quote it: name: "..."',
+        )
+    crs = data.get("crs")
+    if crs is not None and not isinstance(crs, str):
+        raise MissionError(
+            f"expected WKT text or null, got {type(crs).__name__}", where=f"{where}:crs"
+        )
     sections = {}
     for key, cls in SECTIONS.items():
         try:
@@ -238,17 +260,173 @@ def mission_from_mapping(data: Any, *, where: str, base_dir: Path) -> Mission:
         if not plan.loops:
             raise MissionError("the plan has no loops", where=f"{where}:plan.loops")
     m = Mission(
-        name=str(data.get("name", "mission")),
+        name=name,
         type=mtype,
         seed=seed,
         origin=origin_arr,
-        crs=data.get("crs"),
+        crs=crs,
         plan=plan,
         base_dir=base_dir,
         **sections,
     )
     check_sonar_range(m, f"{where}:sonar.max_range_m")
+    check_mission_limits(m, f"{where}:")
     return m
+
+
+def _short(value: Any, limit: int = 60) -> str:
+    """``repr`` of a user value cut to ``limit`` characters (messages stay one line)."""
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit] + "…"
+
+
+#: a run longer than this many simulation steps is refused before it starts (10⁷ steps of
+#: the default 0.1 s are 11.6 simulated days; the longest bundled mission takes 1.5·10⁵)
+MAX_SIMULATED_STEPS = 10_000_000
+#: sonar and true-distance rays cast per simulated second above which a mission is refused
+#: (the defaults cast about 3·10³; 10⁶ would take hours of wall time per simulated minute)
+MAX_RAYS_PER_S = 1_000_000
+#: OctoMap keys are 16-bit: a tree of leaf size r spans ±r·2¹⁵ around the map origin
+_OCTOMAP_HALF_KEYS = 32768
+#: the local map refuses leaf sizes for which a beam crosses more cells than this
+_MAX_CELLS_PER_BEAM = 20_000
+
+
+def _mission_reach_m(m: Mission) -> float:
+    """Largest distance from the local origin the vehicle and its sonar can reach [m]."""
+    pts = [np.zeros(2)]
+    depth = 0.0
+    if m.plan is not None:
+        for lp in m.plan.loops:
+            pts.append(np.abs(lp.path).max(axis=0))
+            depth = max(depth, abs(lp.depth_m))
+        for tr in m.plan.transits:
+            if len(tr.waypoints):
+                pts.append(np.abs(tr.waypoints[:, :2]).max(axis=0))
+                depth = max(depth, float(np.abs(tr.waypoints[:, 2]).max()))
+    if m.type == "transect":
+        pts.append(np.abs(np.asarray(m.transect.start_ne_m, dtype=float)) + m.transect.length_m)
+        depth = max(depth, m.transect.start_depth_m)
+    horizontal = float(np.max(pts))
+    return max(horizontal, depth) + m.sonar.max_range_m + m.mapping.local_radius_m
+
+
+def check_mission_limits(m: Mission, where: str) -> None:
+    """Refuse values that pass each key's bounds but make no sense together, or would make
+    a run unbounded: a plan offset ≤ 0, a loop above the surface, a loop path of one point,
+    telemetry faster than the control loop, an OctoMap leaf too small for the mission's
+    extent, and more rays per simulated second than :data:`MAX_RAYS_PER_S`.
+    ``where`` prefixes the key path (``mission.yaml:`` or ``--set ``)."""
+    if m.plan is not None:
+        if not m.plan.params.offset_m > 0:
+            raise MissionError(
+                f"expected an offset Ω > 0 m, got {m.plan.params.offset_m:g}",
+                where=f"{where}plan.params.offset_m",
+                hint="the vehicle keeps Ω from the structure; replan with --offset-m",
+            )
+        for i, lp in enumerate(m.plan.loops):
+            if not lp.depth_m >= 0:
+                raise MissionError(
+                    f"depth {lp.depth_m:g} m is above the sea surface",
+                    where=f"{where}plan.loops[{i}].depth_m",
+                    hint="depths are positive down",
+                )
+            if not np.any(np.abs(lp.path - lp.path[0]).max(axis=1) > 1e-6):
+                raise MissionError(
+                    "the path's points are all the same point: there is nothing to follow",
+                    where=f"{where}plan.loops[{i}].path_ne_m",
+                    hint="replan with auvcover plan",
+                )
+    ex = m.executor
+    if ex.log_rate_hz > 1.0 / ex.dt_s + 1e-9:
+        raise MissionError(
+            f"{ex.log_rate_hz:g} Hz is above the control rate 1/executor.dt_s = "
+            f"{1.0 / ex.dt_s:g} Hz (telemetry is logged once per step at most)",
+            where=f"{where}executor.log_rate_hz",
+            hint=f"use at most {1.0 / ex.dt_s:g}",
+        )
+    res = m.mapping.resolution_m
+    reach = _mission_reach_m(m)
+    need = reach / (_OCTOMAP_HALF_KEYS - 1)
+    if res < need:
+        raise MissionError(
+            f"{res:g} m leaves are too small for OctoMap's 16-bit keys: they span ±"
+            f"{res * _OCTOMAP_HALF_KEYS:.3g} m, the mission reaches {reach:.3g} m from its origin",
+            where=f"{where}mapping.resolution_m",
+            hint=f"use at least {need:.3g} m",
+        )
+    cells = m.sonar.max_range_m / res
+    if cells > _MAX_CELLS_PER_BEAM:
+        raise MissionError(
+            f"{res:g} m leaves put {cells:.3g} cells on one {m.sonar.max_range_m:g} m beam, "
+            f"more than {_MAX_CELLS_PER_BEAM}",
+            where=f"{where}mapping.resolution_m",
+            hint=f"use at least {m.sonar.max_range_m / _MAX_CELLS_PER_BEAM:.3g} m",
+        )
+    sn, w = m.sonar, m.world
+    period = min(sn.sector_period_s, sn.multibeam_period_s)
+    rays = {
+        "sonar.rays_per_beam": sn.sector_deg / sn.step_deg * sn.rays_per_beam / period,
+        "sonar.step_deg": sn.sector_deg / sn.step_deg * sn.rays_per_beam / period,
+        "world.clearance_rays": w.clearance_rays / ex.dt_s,
+        "world.following_rays": 2 * w.following_rays / ex.dt_s,
+    }
+    total = sum(v for k, v in rays.items() if k != "sonar.step_deg")
+    if total > MAX_RAYS_PER_S:
+        key = max(rays, key=lambda k: rays[k])
+        if key == "sonar.rays_per_beam" and sn.rays_per_beam <= 50:
+            key = "sonar.step_deg"
+        raise MissionError(
+            f"the mission would cast {total:.3g} rays per simulated second, more than "
+            f"{MAX_RAYS_PER_S:.0e} (hours of wall time per simulated minute)",
+            where=f"{where}{key}",
+            hint="lower the ray counts or raise sonar.step_deg",
+        )
+
+
+def check_run_budget(m: Mission, duration_s: float | None, where: str) -> None:
+    """Refuse a run whose simulated length (``duration_s`` if given, else the mission
+    timeout: ``executor.mission_timeout_s`` or ``timeout_factor`` × the planned duration ×
+    laps) takes more than :data:`MAX_SIMULATED_STEPS` steps of ``executor.dt_s``."""
+    from .executor import expected_duration
+
+    ex = m.executor
+    limit = max(ex.mission_timeout_s, ex.timeout_factor * expected_duration(m))
+    key = (
+        "executor.laps"
+        if limit > ex.mission_timeout_s and ex.laps > 1
+        else ("executor.mission_timeout_s" if limit == ex.mission_timeout_s else "plan")
+    )
+    if duration_s is not None and duration_s < limit:
+        limit, key = float(duration_s), "--duration-s"
+    steps = limit / ex.dt_s
+    if steps > MAX_SIMULATED_STEPS:
+        if ex.dt_s < 0.01 and key != "--duration-s":
+            key = "executor.dt_s"
+        raise MissionError(
+            f"the run could last {limit:.3g} simulated s, {steps:.3g} steps of executor.dt_s = "
+            f"{ex.dt_s:g} s, more than {MAX_SIMULATED_STEPS:.0e}",
+            where=key if key.startswith("--") else f"{where}{key}",
+            hint="lower executor.laps or executor.mission_timeout_s, raise executor.dt_s, or "
+            f"cap the run with --duration-s (at most {MAX_SIMULATED_STEPS * ex.dt_s:.3g} s)",
+        )
+
+
+def check_world_source(m: Mission, where: str) -> None:
+    """Read the mission's world file now, so that a bad ``world.source`` fails here and not
+    only when ``run`` loads it; errors name ``where``."""
+    from ..bathymetry import load
+    from ..errors import AuvcoverError
+
+    try:
+        src = m.world.source
+        load(
+            src if src.startswith("builtin:") else m.world_path(),
+            z_is_depth=m.world.z_is_depth,
+            file_frame=m.world.file_frame,
+        )
+    except AuvcoverError as exc:
+        raise MissionError(str(exc), where=where) from None
 
 
 def sonar_range_needed(offset_m: float, vehicle: VehicleConfig) -> float:
@@ -278,19 +456,90 @@ def load_mission(path: str | os.PathLike[str]) -> Mission:
     if not p.is_file():
         raise MissionError("mission file not found", where=str(p), hint="check the path")
     try:
-        text = p.read_text()
+        raw = p.read_bytes()
     except OSError as exc:
         raise MissionError(f"cannot read: {exc.strerror}", where=str(p)) from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise MissionError(
+            "not UTF-8 text", where=f"{p}:{line}", hint="save the mission file as UTF-8"
+        ) from None
     try:
         # libyaml's loader is ~6× faster on plans with long polylines
         data = yaml.load(text, Loader=_Loader)  # noqa: S506 - a safe loader
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"{p}:{mark.line + 1}" if mark is not None else str(p)
-        raise MissionError(f"invalid YAML: {getattr(exc, 'problem', exc)}", where=where) from None
+        message, at = _yaml_error(exc, p)
+        raise MissionError(message, where=at) from None
     if data is None:
         raise MissionError("the file is empty", where=str(p))
+    _refuse_aliases(data, str(p))
     return mission_from_mapping(data, where=str(p), base_dir=p.resolve().parent)
+
+
+def _yaml_error(exc: yaml.YAMLError, p: Path) -> tuple[str, str]:
+    """(message, ``file:line``) of a YAML error. The line is where the faulty construct
+    starts (an unclosed ``[`` or quote is reported where it opens, not where the parser
+    noticed at the next line or the end of the file)."""
+    problem = getattr(exc, "problem", None) or str(exc).split("\n")[0]
+    mark = getattr(exc, "problem_mark", None)
+    ctx = getattr(exc, "context_mark", None)
+    context = getattr(exc, "context", None)
+    if ctx is not None and context:
+        at = (
+            f" (noticed on line {mark.line + 1})"
+            if mark is not None and mark.line != ctx.line
+            else ""
+        )
+        return f"invalid YAML: {problem} {context} that starts here{at}", f"{p}:{ctx.line + 1}"
+    if mark is not None:
+        return f"invalid YAML: {problem}", f"{p}:{mark.line + 1}"
+    return f"invalid YAML: {problem}", str(p)
+
+
+def _refuse_aliases(data: Any, where: str) -> None:
+    """Refuse YAML aliases (``*name``) in a mission file.
+
+    libyaml builds an alias as one shared object, so a few lines can name 10⁹ values
+    ("billion laughs") that any walk of the data expands. A mapping or list met twice in
+    the loaded data is an alias; each container is visited once, so this check is linear in
+    the file's size.
+    """
+    seen: set[int] = set()
+    stack: list[tuple[Any, str]] = [(data, "")]
+    while stack:
+        node, key = stack.pop()
+        if isinstance(node, dict):
+            items: Any = node.items()
+        elif isinstance(node, list):
+            if (
+                node
+                and not isinstance(node[0], (dict, list))
+                and all(not isinstance(v, (dict, list)) for v in node)
+            ):
+                if id(node) in seen:
+                    raise _alias_error(where, key)
+                seen.add(id(node))
+                continue
+            items = ((f"[{i}]", v) for i, v in enumerate(node))
+        else:
+            continue
+        if id(node) in seen:
+            raise _alias_error(where, key)
+        seen.add(id(node))
+        for k, v in items:
+            if isinstance(v, (dict, list)):
+                sub = k if isinstance(node, list) else (f"{key}.{k}" if key else str(k))
+                stack.append((v, f"{key}{k}" if isinstance(node, list) else sub))
+
+
+def _alias_error(where: str, key: str) -> MissionError:
+    return MissionError(
+        "YAML aliases (*name) are not allowed in a mission file",
+        where=f"{where}:{key}" if key else where,
+        hint="write the values out",
+    )
 
 
 def mission_to_mapping(m: Mission) -> dict[str, Any]:
@@ -382,6 +631,14 @@ def apply_overrides(
     sections: dict[str, Any] = {}
     top: dict[str, Any] = {}
     for item in overrides:
+        bad = next((c for c in item if _is_line_control(c)), None)
+        if bad is not None:
+            raise MissionError(
+                f"control character {bad!r} in {_short(item)}: keys, values and reasons are "
+                "one line of printable text",
+                where=where,
+                hint="remove it",
+            )
         # a comment starts at " #", as in YAML: "name=site#3" keeps its "#"
         mt = re.search(r"\s#", item)
         text, reason = (item[: mt.start()], item[mt.end() :]) if mt else (item, "")
@@ -436,7 +693,14 @@ def apply_overrides(
     out = replace(m, **changes)
     if sections and check_range:
         check_sonar_range(out, f"{where} sonar.max_range_m")
+        check_mission_limits(out, f"{where} ")
     return out, comments
+
+
+def _is_line_control(c: str) -> bool:
+    """A control character (tab, newline, NUL, ESC …) or a Unicode line/paragraph separator:
+    YAML would read it as a line break or refuse the file."""
+    return unicodedata.category(c) in ("Cc", "Cf", "Zl", "Zp") and c not in "\u200d"
 
 
 def with_sections(m: Mission, **kwargs: Any) -> Mission:

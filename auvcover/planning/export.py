@@ -18,12 +18,13 @@ import numpy as np
 
 from ..bathymetry.core import Bathymetry
 from ..control.config import ControlConfig
-from ..fileio import atomic_path, atomic_write_text, check_output_path
+from ..fileio import atomic_path, atomic_write_text, check_distinct_outputs, check_output_path
 from ..mapping.config import MappingConfig
 from ..mission.schema import (
     Mission,
     apply_overrides,
     check_sonar_range,
+    check_world_source,
     dump_mission,
     sonar_range_needed,
 )
@@ -190,9 +191,11 @@ def plan_file(
     """
     from ..bathymetry import load
 
-    mission_path = check_output_path(output, "--output")
-    plot_path = check_output_path(plot, "--plot") if plot else None
-    geojson_path = check_output_path(geojson, "--geojson") if geojson else None
+    check_distinct_outputs({"--output": output, "--plot": plot, "--geojson": geojson})
+    keep = {"inputs": (source,), "special": True}
+    mission_path = check_output_path(output, "--output", **keep)
+    plot_path = check_output_path(plot, "--plot", **keep) if plot else None
+    geojson_path = check_output_path(geojson, "--geojson", **keep) if geojson else None
     base = Mission()
     if overrides:  # fail on a bad --set before the (possibly long) planning
         base = apply_overrides(Mission(), overrides, check_range=False)[0]
@@ -210,6 +213,8 @@ def plan_file(
     )
     check_sonar_range(mission, "--sonar-max-range-m")
     mission, comments = apply_overrides(mission, overrides)
+    if mission.world.source != relative_source(source, mission_path):
+        check_world_source(mission, "--set world.source")  # run would fail on it
     # the sonar's cone on gentle flanks: known only with the mission's sonar (after --set)
     extra = cone_bias_warnings(
         bathy,
