@@ -31,7 +31,9 @@ app = typer.Typer(
     rich_markup_mode=None,
 )
 #: human-readable output goes to stderr so that --json stdout stays clean
-console = Console(stderr=True)
+#: no emoji codes: user text such as a key named ``ok:`` must print as written (``:ok:`` is
+#: an emoji code); markup in user text is escaped where it is printed
+console = Console(stderr=True, emoji=False)
 
 
 def _version(value: bool) -> None:
@@ -412,10 +414,11 @@ def run_cmd(
     from rich.table import Table
 
     from .errors import EXIT_ABORTED, EXIT_CONTACT, MissionError
-    from .fileio import check_output_path
-    from .mission.schema import apply_overrides, load_mission
+    from .fileio import check_distinct_outputs, check_output_path
+    from .mission.schema import apply_overrides, check_run_budget, load_mission
     from .recording import Recorder
-    from .sim.runner import run
+    from .sim.runner import component_rngs, run
+    from .sim.world import load_world
 
     if duration_s is not None and not duration_s > 0:
         raise MissionError(f"expected a positive duration, got {duration_s}", where="--duration-s")
@@ -424,9 +427,12 @@ def run_cmd(
     m = load_mission(mission)
     if sets:
         m, _ = apply_overrides(m, sets)
-    check_output_path(output, "-o")
+    check_run_budget(m, duration_s, f"{mission}:")
+    inputs = (mission, m.world_path())
+    check_distinct_outputs({"-o": output, "--map-out": map_out})
+    check_output_path(output, "-o", inputs=inputs)
     if map_out is not None:
-        check_output_path(map_out, "--map-out")
+        check_output_path(map_out, "--map-out", inputs=inputs, special=True)
     show = not (quiet or json_out)
     bar = Progress(
         TextColumn("[bold]{task.description}"),
@@ -440,7 +446,11 @@ def run_cmd(
         disable=not show,
     )
     with bar:
-        task = bar.add_task(m.name, total=None, sim="loading world", loops="-", state="")
+        task = bar.add_task(escape(m.name), total=None, sim="loading world", loops="-", state="")
+        # the world is read before the log is opened: a bad world leaves no <log>.part
+        world = load_world(
+            m.world, m.base_dir, component_rngs(m.seed if seed is None else seed)["world"]
+        )
 
         def progress(t: float, expected: float, done: int, planned: int, state: str) -> None:
             total = max(expected, t) if expected > 0 else None
@@ -459,6 +469,7 @@ def run_cmd(
             seed=seed,
             duration_s=duration_s,
             progress=progress,
+            world=world,
             map_path=map_out,
         )
     if json_out:
@@ -521,11 +532,18 @@ def report_cmd(
         help="True world file or builtin:NAME (default: the mesh recorded in the log).",
     ),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary table."),
+    recover: bool = typer.Option(
+        False,
+        "--recover",
+        help="Read what is intact of a damaged or truncated log (e.g. the .part left by a "
+        "crash) and say what was skipped.",
+    ),
 ) -> None:
     """Error statistics, coverage of the true surface and figures of a recorded mission.
 
     Writes report.json, one figure per plot and a self-contained report.html into the
-    output folder. Exit codes: 0 ok, 1 a --fail-if gate holds, 2 bad input.
+    output folder, all together and only on success. Exit codes: 0 ok, 1 a --fail-if gate
+    holds, 2 bad input (a damaged log included: see --recover).
     """
     from rich.table import Table
     from rich.text import Text
@@ -533,14 +551,26 @@ def report_cmd(
     from .errors import EXIT_GATE_FAILED
     from .report import evaluate_gates, parse_gate
     from .report.html import headline_rows, report_notes
-    from .report.output import _clean, report_log_file
+    from .report.output import FORMATS, _clean, build_log_report, check_report_dir, write_report
 
     fail_if = list(fail_if or [])
     for expr in fail_if:
         parse_gate(expr)  # syntax errors before any work
-    rep, paths, source = report_log_file(log, output, fmt, world=world)
+    if fmt not in FORMATS:
+        from .errors import ReportError
+
+        raise ReportError(
+            f"unknown figure format {fmt!r}",
+            where="--format",
+            hint=f"use one of {', '.join(FORMATS)}",
+        )
+    check_report_dir(output)
+    rep, source, recovery = build_log_report(log, world=world, recover=recover)
     doc = _clean(rep.to_dict())
-    results = evaluate_gates(doc, fail_if)
+    results = evaluate_gates(doc, fail_if)  # a gate that cannot be evaluated: nothing written
+    paths = write_report(rep, output, fmt)
+    if recovery is not None:
+        console.print(Text(f"recovered: {recovery.describe()}"), highlight=False)
     if json_out:
         emit_json(doc)
     elif not quiet:
@@ -561,6 +591,27 @@ def report_cmd(
             console.print(f"gate {mark}: ", Text(r.describe()), sep="", highlight=False)
     if failed:
         raise typer.Exit(EXIT_GATE_FAILED)
+
+
+@app.command("recover")
+@handle_errors
+def recover_cmd(
+    log: str = typer.Argument(
+        ..., help="Damaged or truncated MCAP log, e.g. log.mcap.part left by a killed run."
+    ),
+    output: str = typer.Option(..., "-o", "--output", help="Valid, indexed MCAP log to write."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary line."),
+) -> None:
+    """Rewrite the readable chunks of a damaged or truncated log into a valid, indexed MCAP.
+
+    Chunks whose CRC fails are skipped; reading stops at a partial record (the end of a
+    killed run's .part). Exit codes: 0 written, 2 nothing readable or bad paths.
+    """
+    from .recording import recover_log
+
+    rec = recover_log(log, output)
+    if not quiet:
+        console.print(f"wrote {escape(output)}: {escape(rec.describe())}", highlight=False)
 
 
 @app.command("demo")

@@ -1,6 +1,13 @@
 """Mission logs: MCAP writer and reader (``log.mcap``), channel registry, :class:`MissionLog`."""
 
-from .reader import iter_log_messages, read_log
+from .reader import (
+    Recovery,
+    iter_log_messages,
+    read_log,
+    read_log_recovered,
+    recover_log,
+    verify_log,
+)
 from .types import Event, MissionLog, RegionTrack
 from .writer import Recorder, RecorderOptions, part_path
 
@@ -13,4 +20,8 @@ __all__ = [
     "part_path",
     "read_log",
     "iter_log_messages",
+    "read_log_recovered",
+    "recover_log",
+    "verify_log",
+    "Recovery",
 ]

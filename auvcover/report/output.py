@@ -1,23 +1,34 @@
 """Write a :class:`~auvcover.report.core.Report` to a folder: ``report.json``, one figure
 file per plot (png, svg or pdf) and the self-contained ``report.html``.
 
-Every file is written to a temporary name and renamed, so an interrupted run leaves either
-the previous file or the new one.
+The files are written together: into a temporary folder beside the target, which then
+replaces the target folder. An interrupted or failed report leaves the previous report
+whole (never one run's ``report.json`` beside another's figures) and creates no folder.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import os
+import shutil
+import tempfile
 from pathlib import Path
 from typing import Any
 
 from ..errors import OutputError, ReportError
-from ..fileio import atomic_path, atomic_write_bytes, atomic_write_text
 from .core import Report
 from .html import render_html
 
-__all__ = ["FORMATS", "prepare_output_dir", "report_json", "write_report", "report_log_file"]
+__all__ = [
+    "FORMATS",
+    "prepare_output_dir",
+    "check_report_dir",
+    "report_json",
+    "write_report",
+    "build_log_report",
+    "report_log_file",
+]
 
 FORMATS = ("png", "svg", "pdf")
 
@@ -44,6 +55,58 @@ def prepare_output_dir(path: str | Path, flag: str = "-o") -> Path:
     return p
 
 
+#: names a report folder holds: a folder holding anything else is not replaced
+_REPORT_FILES = ("report.json", "report.html")
+
+
+def _is_report_file(name: str) -> bool:
+    return name in _REPORT_FILES or name.rsplit(".", 1)[-1] in FORMATS
+
+
+def check_report_dir(path: str | Path, flag: str = "-o") -> Path:
+    """Fail early, before any work, when the report folder cannot be written.
+
+    The parent must exist and be writable; an existing path must be a folder holding only
+    a report's files (``report.json``, ``report.html``, figures): it is replaced as a whole,
+    so a folder with other files (``-o .``) is refused rather than emptied. Creates nothing.
+    """
+    p = Path(path)
+    where = f"{flag} {p}"
+    parent = p.parent if str(p.parent) else Path(".")
+    if p.exists() and not p.is_dir():
+        raise OutputError("exists and is not a folder", where=where, hint="give a folder path")
+    if not parent.is_dir():
+        raise OutputError(f"folder {parent} does not exist", where=where, hint="create it first")
+    if not os.access(parent, os.W_OK):
+        raise OutputError(f"folder {parent} is not writable", where=where)
+    if p.is_dir():
+        other = sorted(e.name for e in p.iterdir() if not (e.is_file() and _is_report_file(e.name)))
+        if other:
+            raise OutputError(
+                f"holds {other[0]!r}, which is not a report file; the folder is replaced "
+                "as a whole",
+                where=where,
+                hint="give a new folder or one that holds only a report",
+            )
+    return p
+
+
+def _swap_in(tmp: Path, out: Path) -> None:
+    """Put the finished folder ``tmp`` at ``out``, replacing a previous report there."""
+    if not out.exists():
+        os.rename(tmp, out)
+        return
+    old = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".old", dir=out.parent))
+    os.rename(out, old / out.name)
+    try:
+        os.rename(tmp, out)
+    except BaseException:
+        os.rename(old / out.name, out)  # put the previous report back
+        raise
+    finally:
+        shutil.rmtree(old, ignore_errors=True)
+
+
 def _clean(obj: Any) -> Any:
     """Replace non-finite floats by None so the document is strict JSON."""
     if isinstance(obj, dict):
@@ -65,7 +128,8 @@ def report_json(rep: Report) -> str:
 def write_report(
     rep: Report, out_dir: str | Path, fmt: str = "png", *, figures: bool = True
 ) -> dict[str, Path]:
-    """Write every output of ``rep`` into ``out_dir`` (created if its parent exists).
+    """Write every output of ``rep`` into ``out_dir`` together (a temporary folder beside it,
+    then swapped in: see the module docstring); the parent must exist.
 
     Returns
     -------
@@ -77,8 +141,32 @@ def write_report(
             where="--format",
             hint=f"use one of {', '.join(FORMATS)}",
         )
-    out = prepare_output_dir(out_dir)
-    paths: dict[str, Path] = {"json": atomic_write_text(out / "report.json", report_json(rep))}
+    out = check_report_dir(out_dir)
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".part", dir=out.parent))
+    except OSError as exc:
+        raise OutputError(
+            f"cannot create a folder there: {exc.strerror}", where=f"-o {out}"
+        ) from None
+    try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes 0700; a report folder is shared
+        names = _write_files(rep, tmp, fmt, figures)
+        _swap_in(tmp, out)
+    except OSError as exc:  # disk full, quota, the folder removed meanwhile
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise OutputError(f"cannot write: {exc.strerror or exc}", where=f"-o {out}") from None
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return {key: out / name for key, name in names.items()}
+
+
+def _write_files(rep: Report, folder: Path, fmt: str, figures: bool) -> dict[str, str]:
+    """Write every file of the report into ``folder``; returns name → file name."""
+    names: dict[str, str] = {"json": "report.json"}
+    (folder / "report.json").write_text(report_json(rep))
     images: dict[str, tuple[str, bytes]] = {}
     captions: dict[str, str] = {}
     if figures:
@@ -87,7 +175,8 @@ def write_report(
         dpi = rep.config.figures.dpi
         for name, fig in plots.build_figures(rep).items():
             data = plots.figure_bytes(fig, fmt, dpi)
-            paths[name] = atomic_write_bytes(out / f"{name}.{fmt}", data)
+            (folder / f"{name}.{fmt}").write_bytes(data)
+            names[name] = f"{name}.{fmt}"
             # the page embeds what a browser shows inline: PNG or SVG; a PDF gets a PNG twin
             images[name] = (
                 (fmt, data)
@@ -95,10 +184,42 @@ def write_report(
                 else ("png", plots.figure_bytes(fig, "png", dpi))
             )
             captions[name] = plots.FIGURES.get(name, name)
-    with atomic_path(out / "report.html") as tmp:
-        tmp.write_text(render_html(_clean(rep.to_dict()), images, captions), encoding="utf-8")
-    paths["html"] = out / "report.html"
-    return paths
+    (folder / "report.html").write_text(
+        render_html(_clean(rep.to_dict()), images, captions), encoding="utf-8"
+    )
+    names["html"] = "report.html"
+    return names
+
+
+def build_log_report(
+    log_path: str | Path,
+    *,
+    world: str | None = None,
+    config: Any = None,
+    recover: bool = False,
+) -> tuple[Report, str, Any]:
+    """Read ``log_path``, find its true world and compute the report (nothing is written).
+
+    ``recover`` reads the intact chunks of a damaged or truncated log (``.part``).
+    Returns the report, where the world mesh came from, and the
+    :class:`~auvcover.recording.reader.Recovery` (``None`` without ``recover``).
+    """
+    from ..recording import read_log, read_log_recovered
+    from .core import report
+    from .world import world_mesh_for_log
+
+    recovery = None
+    if recover:
+        log, recovery = read_log_recovered(log_path)
+    else:
+        log = read_log(log_path)
+    mesh, source = world_mesh_for_log(log, log_path, world)
+    rep = report(log, world_mesh=mesh, config=config)
+    if mesh is None:
+        rep.doc["coverage"] = {"reason": source}
+        rep.doc["overhead_survey"] = {"reason": source}
+    rep.doc["mission"]["world_mesh"] = source
+    return rep, source, recovery
 
 
 def report_log_file(
@@ -109,28 +230,19 @@ def report_log_file(
     world: str | None = None,
     config: Any = None,
 ) -> tuple[Report, dict[str, Path], str]:
-    """Read ``log_path``, find its true world, compute the report and write it to ``out_dir``.
+    """Read ``log_path``, find its true world, compute the report and write it to ``out_dir``
+    (:func:`build_log_report`, then :func:`write_report`).
 
     Returns the report, the written paths and where the world mesh came from. Raises
     :class:`~auvcover.errors.RecordingError` for a missing, truncated or non-auvcover log.
     """
-    from ..recording import read_log
-    from .core import report
-    from .world import world_mesh_for_log
-
     if fmt not in FORMATS:
         raise ReportError(
             f"unknown figure format {fmt!r}",
             where="--format",
             hint=f"use one of {', '.join(FORMATS)}",
         )
-    prepare_output_dir(out_dir)
-    log = read_log(log_path)
-    mesh, source = world_mesh_for_log(log, log_path, world)
-    rep = report(log, world_mesh=mesh, config=config)
-    if mesh is None:
-        rep.doc["coverage"] = {"reason": source}
-        rep.doc["overhead_survey"] = {"reason": source}
-    rep.doc["mission"]["world_mesh"] = source
+    check_report_dir(out_dir)
+    rep, source, _ = build_log_report(log_path, world=world, config=config)
     paths = write_report(rep, out_dir, fmt)
     return rep, paths, source
