@@ -169,6 +169,43 @@ def planning_prior(truth: Bathymetry, mission: Mission) -> Bathymetry:
     return degrade(truth, mission.world.prior, component_rngs(mission.seed)["world"])
 
 
+#: planning work above which ``plan`` refuses before slicing: levels × the data's horizontal
+#: perimeter / ``transit_step_m`` (the seabed and transit checks sample every path at that
+#: step). The 1000 × 1000 m benchmark grid at 20 levels is 1.6·10⁵; a pier scaled ×100
+#: (260 levels, 1.4·10⁷) took 118 s on the 2-core machine, ×1000 would take hours
+MAX_PLAN_WORK = 5_000_000
+
+
+def check_plan_work(bathy: Bathymetry, params: PlanParams) -> None:
+    """Refuse, before any slicing, a plan whose work exceeds :data:`MAX_PLAN_WORK` (a mesh
+    in the wrong units, a kilometre-scale structure at a metre-scale offset), naming the
+    options that reduce it."""
+    from ..errors import PlanningError
+    from .levels import delta_lambda, validate_params
+
+    validate_params(params)
+    step = delta_lambda(params.offset_m, params.aperture_rad, params.overlap)
+    shallow, deep = bathy.depth_range_m
+    if params.levels_m is not None:
+        n_levels = len(params.levels_m)
+    else:
+        top = params.top_depth_m if params.top_depth_m is not None else shallow + 0.5 * step
+        bottom = params.bottom_depth_m if params.bottom_depth_m is not None else deep
+        n_levels = max(1, int((bottom - top) / step) + 1)
+    (n0, e0), (n1, e1) = bathy.bounds_ne
+    perimeter = 2.0 * ((n1 - n0) + (e1 - e0))
+    work = n_levels * perimeter / params.transit_step_m
+    if work > MAX_PLAN_WORK:
+        raise PlanningError(
+            f"the plan would slice {n_levels} levels Δλ = {step:.3g} m apart over "
+            f"{n1 - n0:.0f} × {e1 - e0:.0f} m (work {work:.2g} > {MAX_PLAN_WORK:.0e}): a "
+            "structure this large for this offset takes hours",
+            where="--offset-m",
+            hint="check the file's units, raise --offset-m, or restrict the levels with "
+            "--top-depth-m/--bottom-depth-m or --levels-m",
+        )
+
+
 def plan_file(
     source: str,
     params: PlanParams,
@@ -200,6 +237,7 @@ def plan_file(
     if overrides:  # fail on a bad --set before the (possibly long) planning
         base = apply_overrides(Mission(), overrides, check_range=False)[0]
     bathy = planning_prior(load(source, z_is_depth=z_is_depth, file_frame=file_frame), base)
+    check_plan_work(bathy, params)
     cplan = plan(bathy, params)
     stem = Path(source).stem if not source.startswith("builtin:") else source.split(":", 1)[1]
     mission = build_mission(
