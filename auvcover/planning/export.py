@@ -236,6 +236,9 @@ def plan_file(
     base = Mission()
     if overrides:  # fail on a bad --set before the (possibly long) planning
         base = apply_overrides(Mission(), overrides, check_range=False)[0]
+        if base.world.source != Mission().world.source:  # run would fail on a bad one
+            folder = mission_path.resolve().parent
+            check_world_source(replace(base, base_dir=folder), "--set world.source")
     bathy = planning_prior(load(source, z_is_depth=z_is_depth, file_frame=file_frame), base)
     check_plan_work(bathy, params)
     cplan = plan(bathy, params)
@@ -251,8 +254,6 @@ def plan_file(
     )
     check_sonar_range(mission, "--sonar-max-range-m")
     mission, comments = apply_overrides(mission, overrides)
-    if mission.world.source != relative_source(source, mission_path):
-        check_world_source(mission, "--set world.source")  # run would fail on it
     # the sonar's cone on gentle flanks: known only with the mission's sonar (after --set)
     extra = cone_bias_warnings(
         bathy,

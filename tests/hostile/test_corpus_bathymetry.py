@@ -1,0 +1,239 @@
+"""Bad bathymetry files and output paths through ``auvcover plan`` (issue 17).
+
+Each case is generated here (no committed binaries) and run twice: with no output file, and
+with an existing output that must come through unchanged.
+"""
+
+from __future__ import annotations
+
+import os
+import stat
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from auvcover.bathymetry import synthetic
+
+from .helpers import cli, refused
+
+#: plan flags that give the builtin pool one followable loop
+POOL = ["--levels-m", "4", "--offset-m", "1.5", "--seabed-clearance-m", "1.0"]
+GOOD = "500000 4650000 -30\n500010 4650000 -31\n500000 4650010 -29\n500010 4650010 -35\n"
+
+
+def _zeros(ext: str):
+    def make(d: Path) -> Path:
+        p = d / f"b.{ext}"
+        with open(p, "wb") as fh:
+            fh.truncate(2 << 30)  # 2 GiB of zeros, sparse: no disk used
+        return p
+
+    return make
+
+
+def _text(name: str, text: str, encoding: str = "utf-8"):
+    def make(d: Path) -> Path:
+        p = d / name
+        p.write_text(text, encoding=encoding)
+        return p
+
+    return make
+
+
+def _symlink_loop(d: Path) -> Path:
+    p = d / "loop.xyz"
+    os.symlink(p.name, p)
+    return p
+
+
+def _long_asc(d: Path) -> Path:
+    p = d / "long.asc"
+    p.write_text("ncols 3\nnrows 3\nxllcorner 0\nyllcorner 0\ncellsize 1\n" + "1" * 3_000_000)
+    return p
+
+
+def _garbage_stl(d: Path) -> Path:
+    p = d / "g.stl"
+    p.write_bytes(np.random.default_rng(3).integers(1, 255, 5000, dtype=np.uint8).tobytes())
+    return p
+
+
+def _truncated_stl(d: Path) -> Path:
+    p = d / "t.stl"
+    p.write_text("solid x\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex 1")
+    return p
+
+
+def _scaled_pier(d: Path) -> Path:
+    p = d / "pier100.stl"
+    mesh = synthetic.pier_mesh()
+    mesh.apply_scale(100.0)
+    mesh.export(p)
+    return p
+
+
+CASES = {
+    # name: (make the input, extra flags, text the one line must hold)
+    "zeros_2g_xyz": (_zeros("xyz"), [], "binary data (a NUL byte)"),
+    "zeros_2g_asc": (_zeros("asc"), [], "binary data (a NUL byte)"),
+    "asc_3mb_line": (_long_asc, [], "longer than"),
+    "huge_offset": (
+        _text(
+            "off.xyz",
+            "".join(f"{1e15 + i} {1e15 + j} -{10 + i + j}\n" for i in range(3) for j in range(3)),
+        ),
+        [],
+        "not a plausible position",
+    ),
+    "coordinate_1e300": (_text("big.xyz", GOOD + "1e300 5 -3\n"), [], "1e+300"),
+    "semicolons": (_text("semi.xyz", GOOD.replace(" ", ";")), [], "separated by ';'"),
+    "utf16": (_text("u16.xyz", GOOD, "utf-16"), [], "UTF-16"),
+    "symlink_loop": (_symlink_loop, [], "symbolic link loop"),
+    "nodata_9999": (_text("nd.xyz", GOOD + "500020 4650000 -9999\n"), [], "no-data value"),
+    "asc_header_huge": (
+        _text("h.asc", "ncols 100000\nnrows 100000\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2\n"),
+        [],
+        "the header announces",
+    ),
+    "asc_bad_header_repr": (
+        _text("r.asc", "ncols 3 " + "x" * 10_000 + "\n"),
+        [],
+        "bad ESRI ASCII header line",
+    ),
+    "stl_garbage": (_garbage_stl, [], "not a surface"),
+    "stl_truncated": (_truncated_stl, [], "t.stl"),
+    "pier_x100": (_scaled_pier, ["--file-frame", "ned"], "--offset-m"),
+    "set_injection": (
+        _text("ok.xyz", GOOD),
+        ["--set", "executor.laps=2 # two\nseed: 99"],
+        "control character",
+    ),
+    "set_world_passwd": (
+        _text("ok.xyz", GOOD),
+        ["--set", "world.source=/etc/passwd"],
+        "--set world.source",
+    ),
+}
+
+
+@pytest.mark.parametrize("existing", [False, True], ids=["no-output", "existing-output"])
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_bad_bathymetry_one_line_exit_2(case, existing, tmp_path):
+    make, flags, needle = CASES[case]
+    src = make(tmp_path)
+    out = tmp_path / "mission.yaml"
+    if existing:
+        out.write_text("previous: mission\n")
+    err = refused(["plan", src, "-o", out, "-q", *flags], needle)
+    assert len(err) < 400  # no repr of a huge line
+    assert out.read_text() == "previous: mission\n" if existing else not out.exists()
+    assert [p.name for p in tmp_path.iterdir() if p.name.endswith(".part")] == []
+
+
+def test_nul_file_refused_after_the_first_block(tmp_path, monkeypatch):
+    """The 2 GiB file is refused after reading one block, not read whole."""
+    from auvcover.bathymetry import readers
+
+    src = _zeros("xyz")(tmp_path)
+    reads = []
+    real_open = Path.open
+
+    def counting_open(self, mode="r", *a, **kw):
+        fh = real_open(self, mode, *a, **kw)
+        if "b" in mode:
+            read = fh.read
+            fh = _Counting(fh, read, reads)
+        return fh
+
+    monkeypatch.setattr(Path, "open", counting_open)
+    with pytest.raises(readers.BathymetryError, match="NUL"):
+        readers.read_xyz(src)
+    assert sum(reads) <= readers.TOLERANCES.max_line_bytes
+
+
+class _Counting:
+    def __init__(self, fh, read, reads):
+        self._fh, self._read, self._reads = fh, read, reads
+
+    def read(self, n=-1):
+        data = self._read(n)
+        self._reads.append(len(data))
+        return data
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self._fh.close()
+
+    def __getattr__(self, name):
+        return getattr(self._fh, name)
+
+
+def test_output_equal_to_input_keeps_the_input(tmp_path):
+    src = tmp_path / "x.xyz"
+    src.write_text(GOOD)
+    refused(["plan", src, "-o", tmp_path / "." / "x.xyz", "-q"], "is the input file")
+    assert src.read_text() == GOOD
+
+
+def test_two_outputs_on_one_path_refused(tmp_path):
+    src = tmp_path / "x.xyz"
+    src.write_text(GOOD)
+    refused(
+        [
+            "plan",
+            src,
+            "-o",
+            tmp_path / "m.yaml",
+            "--plot",
+            tmp_path / "p",
+            "--geojson",
+            tmp_path / "p",
+        ],
+        "one output would replace the other",
+    )
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.xyz"]
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full")
+def test_dev_full_written_in_place_not_renamed_over(tmp_path):
+    if not os.access("/dev/full", os.W_OK):
+        pytest.skip("/dev/full is not writable here")
+    refused(["plan", "builtin:pool", "-o", "/dev/full", "-q", *POOL], "No space left on device")
+    assert stat.S_ISCHR(os.stat("/dev/full").st_mode)
+    assert stat.S_ISCHR(os.stat("/dev/null").st_mode)
+    rc, err = cli(["plan", "builtin:pool", "-o", "/dev/null", "-q", *POOL])
+    assert rc == 0, err
+    assert stat.S_ISCHR(os.stat("/dev/null").st_mode)
+
+
+def test_set_values_load_back_exactly(tmp_path):
+    """Values with YAML-special characters are quoted on write and read back as given."""
+    from auvcover.mission.schema import load_mission
+
+    out = tmp_path / "m.yaml"
+    name = "site: 3 # 'x' \"y\" [z] & *a ! ü"
+    rc, err = cli(
+        [
+            "plan",
+            "builtin:pool",
+            "-o",
+            out,
+            "-q",
+            *POOL,
+            "--name",
+            name,
+            "--set",
+            "executor.laps=2 # two laps: 'quoted' # and more",
+            "--set",
+            "seed=7",
+        ]
+    )
+    assert rc == 0, err
+    m = load_mission(out)
+    assert (m.name, m.executor.laps, m.seed) == (name, 2, 7)
+    assert "seed: 99" not in out.read_text()
+    lines = [ln for ln in out.read_text().splitlines() if ln.strip().startswith("laps:")]
+    assert lines == ["  laps: 2  # two laps: 'quoted' # and more"]
