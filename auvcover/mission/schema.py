@@ -44,6 +44,7 @@ __all__ = [
     "sonar_range_needed",
     "MAX_SIMULATED_STEPS",
     "MAX_RAYS_PER_S",
+    "MAX_RAYS_PER_STEP",
     "SECTIONS",
 ]
 
@@ -283,9 +284,12 @@ def _short(value: Any, limit: int = 60) -> str:
 #: a run longer than this many simulation steps is refused before it starts (10⁷ steps of
 #: the default 0.1 s are 11.6 simulated days; the longest bundled mission takes 1.5·10⁵)
 MAX_SIMULATED_STEPS = 10_000_000
-#: sonar and true-distance rays cast per simulated second above which a mission is refused
-#: (the defaults cast about 3·10³; 10⁶ would take hours of wall time per simulated minute)
+#: sonar rays per simulated second above which a mission is refused (the defaults cast
+#: about 125; 10⁶ would take hours of wall time per simulated minute)
 MAX_RAYS_PER_S = 1_000_000
+#: clearance and true-distance rays per simulation step above which a mission is refused
+#: (the defaults cast 330)
+MAX_RAYS_PER_STEP = 100_000
 #: OctoMap keys are 16-bit: a tree of leaf size r spans ±r·2¹⁵ around the map origin
 _OCTOMAP_HALF_KEYS = 32768
 #: the local map refuses leaf sizes for which a beam crosses more cells than this
@@ -315,7 +319,8 @@ def check_mission_limits(m: Mission, where: str) -> None:
     """Refuse values that pass each key's bounds but make no sense together, or would make
     a run unbounded: a plan offset ≤ 0, a loop above the surface, a loop path of one point,
     telemetry faster than the control loop, an OctoMap leaf too small for the mission's
-    extent, and more rays per simulated second than :data:`MAX_RAYS_PER_S`.
+    extent, more sonar rays per simulated second than :data:`MAX_RAYS_PER_S` and more
+    clearance rays per step than :data:`MAX_RAYS_PER_STEP`.
     ``where`` prefixes the key path (``mission.yaml:`` or ``--set ``)."""
     if m.plan is not None:
         if not m.plan.params.offset_m > 0:
@@ -365,22 +370,26 @@ def check_mission_limits(m: Mission, where: str) -> None:
         )
     sn, w = m.sonar, m.world
     period = min(sn.sector_period_s, sn.multibeam_period_s)
-    rays = {
-        "sonar.rays_per_beam": sn.sector_deg / sn.step_deg * sn.rays_per_beam / period,
-        "sonar.step_deg": sn.sector_deg / sn.step_deg * sn.rays_per_beam / period,
-        "world.clearance_rays": w.clearance_rays / ex.dt_s,
-        "world.following_rays": 2 * w.following_rays / ex.dt_s,
-    }
-    total = sum(v for k, v in rays.items() if k != "sonar.step_deg")
-    if total > MAX_RAYS_PER_S:
-        key = max(rays, key=lambda k: rays[k])
-        if key == "sonar.rays_per_beam" and sn.rays_per_beam <= 50:
-            key = "sonar.step_deg"
+    sonar_rays = sn.sector_deg / sn.step_deg * sn.rays_per_beam / period
+    if sonar_rays > MAX_RAYS_PER_S:
+        key = "sonar.rays_per_beam" if sn.rays_per_beam > 50 else "sonar.step_deg"
         raise MissionError(
-            f"the mission would cast {total:.3g} rays per simulated second, more than "
+            f"the sonar would cast {sonar_rays:.3g} rays per simulated second, more than "
             f"{MAX_RAYS_PER_S:.0e} (hours of wall time per simulated minute)",
             where=f"{where}{key}",
-            hint="lower the ray counts or raise sonar.step_deg",
+            hint="lower sonar.rays_per_beam or raise sonar.step_deg",
+        )
+    per_step = {
+        "world.clearance_rays": w.clearance_rays,
+        "world.following_rays": 2 * w.following_rays,
+    }
+    if sum(per_step.values()) > MAX_RAYS_PER_STEP:
+        key = max(per_step, key=lambda k: per_step[k])
+        raise MissionError(
+            f"{sum(per_step.values())} true-distance and clearance rays per step, more than "
+            f"{MAX_RAYS_PER_STEP}",
+            where=f"{where}{key}",
+            hint="the defaults (256 and 37) resolve the hull to centimetres",
         )
 
 

@@ -181,8 +181,7 @@ def verify_log(path: str | os.PathLike[str]) -> None:
             what = (
                 rec.skipped[0]
                 if rec.skipped
-                else rec.stopped
-                or "a byte outside the chunks differs (an index or channel record)"
+                else rec.stopped or "a byte outside the chunks differs (an index or channel record)"
             )
             raise RecordingError(
                 f"damaged MCAP (data CRC mismatch): {what}", where=str(p), hint=_HINT_DAMAGED
