@@ -213,7 +213,7 @@ def build_log_report(
         log, recovery = read_log_recovered(log_path)
     else:
         log = read_log(log_path)
-    mesh, source = world_mesh_for_log(log, log_path, world)
+    mesh, source = world_mesh_for_log(log, log_path, world, recover=recover)
     rep = report(log, world_mesh=mesh, config=config)
     if mesh is None:
         rep.doc["coverage"] = {"reason": source}

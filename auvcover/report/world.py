@@ -36,14 +36,15 @@ def mesh_from_glb(data: bytes) -> trimesh.Trimesh:
 
 
 def embedded_world_mesh(
-    path: str | os.PathLike[str], topic: str | None = None
+    path: str | os.PathLike[str], topic: str | None = None, *, recover: bool = False
 ) -> trimesh.Trimesh | None:
     """The world mesh recorded in the log (``topic``: ``/world/prior`` for the degraded prior
-    the plan was made on), or None if the log has none."""
+    the plan was made on), or None if the log has none (``recover``: read a damaged or
+    truncated log's intact chunks)."""
     from ..recording import iter_log_messages
     from ..recording import registry as reg
 
-    for _topic, _ns, msg in iter_log_messages(path, [topic or reg.WORLD_MESH]):
+    for _topic, _ns, msg in iter_log_messages(path, [topic or reg.WORLD_MESH], recover=recover):
         for ent in getattr(msg, "entities", []):
             for model in getattr(ent, "models", []):
                 if model.data:
@@ -65,7 +66,11 @@ def load_world_mesh(
 
 
 def world_mesh_for_log(
-    log_data: MissionLog, path: str | os.PathLike[str], override: str | None = None
+    log_data: MissionLog,
+    path: str | os.PathLike[str],
+    override: str | None = None,
+    *,
+    recover: bool = False,
 ) -> tuple[trimesh.Trimesh | None, str]:
     """The true world mesh for ``log_data`` read from ``path``, and where it came from.
 
@@ -73,7 +78,7 @@ def world_mesh_for_log(
     """
     if override is not None:
         return load_world_mesh(override, Path.cwd()), override
-    mesh = embedded_world_mesh(path)
+    mesh = embedded_world_mesh(path, recover=recover)
     if mesh is not None:
         return mesh, "embedded in the log"
     world = log_data.meta.get("world")
