@@ -258,6 +258,14 @@ def mission_from_mapping(data: Any, *, where: str, base_dir: Path) -> Mission:
             plan = plan_from_mapping(data["plan"], "plan")
         except MissionError as exc:
             raise MissionError(exc.message, where=f"{where}:{exc.where}") from None
+        except (TypeError, ValueError, KeyError, AttributeError, IndexError) as exc:
+            # a hand-edited plan of the wrong shape (a list where a mapping belongs …)
+            raise MissionError(
+                f"the plan is not what auvcover plan writes ({type(exc).__name__}: "
+                f"{_short(str(exc))})",
+                where=f"{where}:plan",
+                hint="replan with auvcover plan",
+            ) from None
         if not plan.loops:
             raise MissionError("the plan has no loops", where=f"{where}:plan.loops")
     m = Mission(
