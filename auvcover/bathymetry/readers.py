@@ -107,11 +107,11 @@ def _scan_text(path: Path, tol: BathymetryTolerances) -> None:
     Refuses, with the line, a file holding NUL bytes (binary data; UTF-16 is named as such)
     or a line longer than about ``tol.max_line_bytes`` (a file with no line breaks would be
     read whole by a line parser). Reads blocks of at most ``tol.max_line_bytes / 2``; the
-    cost is a few memchr passes (about 10 ms on a 28 MB grid).
+    cost is two memchr passes per block (about 1/30 of the parse of a 28 MB grid).
     """
     src = str(path)
     block = max(1, min(_SCAN_CHUNK, tol.max_line_bytes // 2))
-    line_no = 1
+    offset = 0  # bytes before this block
     run = 0  # bytes since the last line break
     with path.open("rb") as fh:
         head = True
@@ -132,25 +132,35 @@ def _scan_text(path: Path, tol: BathymetryTolerances) -> None:
                     )
             nul = chunk.find(b"\0")
             if nul >= 0:
-                at = line_no + chunk.count(b"\n", 0, nul)
                 raise BathymetryError(
                     "binary data (a NUL byte), not bathymetry text",
-                    where=f"{src}:{at}",
+                    where=f"{src}:{_line_at(path, offset + nul)}",
                     hint="check that this is the right file",
                 )
-            first = chunk.find(b"\n")
-            if first < 0:
-                run += len(chunk)
-            else:
-                run = len(chunk) - 1 - chunk.rfind(b"\n")
-                line_no += chunk.count(b"\n")
+            last = chunk.rfind(b"\n")
+            run = run + len(chunk) if last < 0 else len(chunk) - 1 - last
             if run > tol.max_line_bytes:
+                line_no = _line_at(path, offset + len(chunk) - run)
                 raise BathymetryError(
                     f"line {line_no} is longer than {tol.max_line_bytes} bytes: not bathymetry "
                     "text",
                     where=f"{src}:{line_no}",
                     hint="check that this is the right file",
                 )
+            offset += len(chunk)
+
+
+def _line_at(path: Path, offset: int) -> int:
+    """1-based line number of byte ``offset`` (only for error messages; bounded memory)."""
+    line, done = 1, 0
+    with path.open("rb") as fh:
+        while done < offset:
+            chunk = fh.read(min(_SCAN_CHUNK, offset - done))
+            if not chunk:
+                break
+            line += chunk.count(b"\n")
+            done += len(chunk)
+    return line
 
 
 def _check_extent(
@@ -269,8 +279,9 @@ def _split_line(line: str) -> list[str]:
 _MAX_HEADER_LINES = 1000
 
 
-def _find_header(path: Path) -> tuple[int, str | None]:
-    """Lines before the first data line (header or comments) and the delimiter to use."""
+def _find_header(path: Path) -> tuple[int, str | None, int]:
+    """Lines before the first data line (header or comments), the delimiter to use and the
+    number of fields of the first data line."""
     with path.open("r", encoding="utf-8", errors="replace") as fh:
         for i, line in enumerate(fh):
             if i >= _MAX_HEADER_LINES:
@@ -300,7 +311,7 @@ def _find_header(path: Path) -> tuple[int, str | None]:
             if _parse_numbers(tokens[:3]) is None:
                 bad = next(t for t in tokens[:3] if _parse_numbers([t]) is None)
                 raise BathymetryError(f"not a number: {_quote(bad)}", where=f"{path}:{i + 1}")
-            return i, ("," if "," in body else None)
+            return i, ("," if "," in body else None), len(tokens)
     raise BathymetryError("no data line (only header, comments or blank lines)", where=str(path))
 
 
@@ -343,27 +354,34 @@ def _locate_bad_line(path: Path, skip: int) -> BathymetryError | None:
 def _load_points(path: Path, tol: BathymetryTolerances) -> tuple[np.ndarray, int]:
     """(n, 3) float x, y, z of an XYZ text file, and the number of lines before the data."""
     _scan_text(path, tol)
-    skip, delimiter = _find_header(path)
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            pts = np.loadtxt(
-                path,
-                delimiter=delimiter,
-                comments="#",
-                skiprows=skip,
-                usecols=(0, 1, 2),
-                ndmin=2,
-                dtype=float,
-                encoding="utf-8",
-            )
-    except (ValueError, UnicodeDecodeError) as exc:
-        bad = _locate_bad_line(path, skip)
-        if bad is not None:
-            raise bad from None
-        raise BathymetryError(
-            f"cannot parse XYZ text: {_quote(str(exc), 120)}", where=str(path)
-        ) from None
+    skip, delimiter, n_fields = _find_header(path)
+    # exactly three columns: parse without usecols (9 % less CPU on the 28 MB benchmark grid);
+    # a later row with more columns falls back to reading the first three
+    attempts = [None, (0, 1, 2)] if n_fields == 3 else [(0, 1, 2)]
+    for usecols in attempts:
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                pts = np.loadtxt(
+                    path,
+                    delimiter=delimiter,
+                    comments="#",
+                    skiprows=skip,
+                    usecols=usecols,
+                    ndmin=2,
+                    dtype=float,
+                    encoding="utf-8",
+                )
+            break
+        except (ValueError, UnicodeDecodeError) as exc:
+            if usecols is None and isinstance(exc, ValueError):
+                continue
+            bad = _locate_bad_line(path, skip)
+            if bad is not None:
+                raise bad from None
+            raise BathymetryError(
+                f"cannot parse XYZ text: {_quote(str(exc), 120)}", where=str(path)
+            ) from None
     return pts, skip
 
 
