@@ -65,12 +65,15 @@ def _truncated_stl(d: Path) -> Path:
     return p
 
 
-def _scaled_pier(d: Path) -> Path:
-    p = d / "pier100.stl"
-    mesh = synthetic.pier_mesh()
-    mesh.apply_scale(100.0)
-    mesh.export(p)
-    return p
+def _scaled_pier(factor: float):
+    def make(d: Path) -> Path:
+        p = d / f"pier{factor:g}.stl"
+        mesh = synthetic.pier_mesh()
+        mesh.apply_scale(factor)
+        mesh.export(p)
+        return p
+
+    return make
 
 
 CASES = {
@@ -103,7 +106,8 @@ CASES = {
     ),
     "stl_garbage": (_garbage_stl, [], "not a surface"),
     "stl_truncated": (_truncated_stl, [], "t.stl"),
-    "pier_x100": (_scaled_pier, ["--file-frame", "ned"], "--offset-m"),
+    "pier_x100": (_scaled_pier(100), ["--file-frame", "ned"], "--offset-m"),
+    "pier_x1000": (_scaled_pier(1000), ["--file-frame", "ned"], "not a plausible position"),
     "set_injection": (
         _text("ok.xyz", GOOD),
         ["--set", "executor.laps=2 # two\nseed: 99"],
@@ -237,3 +241,21 @@ def test_set_values_load_back_exactly(tmp_path):
     assert "seed: 99" not in out.read_text()
     lines = [ln for ln in out.read_text().splitlines() if ln.strip().startswith("laps:")]
     assert lines == ["  laps: 2  # two laps: 'quoted' # and more"]
+
+
+def test_ascii_stl_is_read(tmp_path):
+    """trimesh decodes ASCII STL through charset-normalizer, now a declared dependency."""
+    from auvcover.bathymetry import read_mesh
+
+    facets = "".join(
+        f" facet normal 0 0 1\n  outer loop\n{''.join(f'   vertex {x} {y} {z}' + chr(10) for x, y, z in tri)}"
+        "  endloop\n endfacet\n"
+        for tri in (
+            ((0, 0, 10), (10, 0, 10), (0, 10, 12)),
+            ((10, 0, 10), (10, 10, 11), (0, 10, 12)),
+        )
+    )
+    p = tmp_path / "a.stl"
+    p.write_text(f"solid a\n{facets}endsolid a\n")
+    b = read_mesh(p, file_frame="ned")
+    assert len(b.mesh.faces) == 2 and b.depth_range_m == (10.0, 12.0)
