@@ -38,7 +38,9 @@ app = typer.Typer(
     rich_markup_mode=None,
 )
 #: human-readable output goes to stderr so that --json stdout stays clean
-console = Console(stderr=True)
+#: no emoji codes: user text such as a key named ``ok:`` must print as written (``:ok:`` is
+#: an emoji code); markup in user text is escaped where it is printed
+console = Console(stderr=True, emoji=False)
 
 
 def _classic_argument_help() -> None:
@@ -562,10 +564,13 @@ def run_cmd(
     from rich.table import Table
 
     from .errors import EXIT_ABORTED, EXIT_CONTACT, MissionError
-    from .fileio import check_output_path
+    from .fileio import check_distinct_outputs, check_output_path
+    from .mission.executor import check_run_budget
     from .mission.schema import apply_overrides, load_mission
     from .online import run
     from .recording import Recorder
+    from .seeds import component_rngs
+    from .sim.world import load_world
 
     if duration_s is not None and not duration_s > 0:
         raise MissionError(f"expected a positive duration, got {duration_s}", where="--duration-s")
@@ -574,17 +579,25 @@ def run_cmd(
     m = load_mission(mission)
     if sets:
         m, _ = apply_overrides(m, sets)
-    check_output_path(output, "-o")
+    check_run_budget(m, duration_s, f"{mission}:")
+    inputs = (mission, m.world_path())
+    check_distinct_outputs({"-o": output, "--map-out": map_out})
+    check_output_path(output, "-o", inputs=inputs)
     if map_out is not None:
-        check_output_path(map_out, "--map-out")
+        check_output_path(map_out, "--map-out", inputs=inputs, special=True)
     show = not (quiet or json_out)
-    with _flight_progress(m.name, show) as progress:
+    # the world is read before the log is opened: a bad world leaves no <log>.part
+    world = load_world(
+        m.world, m.base_dir, component_rngs(m.seed if seed is None else seed)["world"]
+    )
+    with _flight_progress(escape(m.name), show) as progress:
         res = run(
             m,
             Recorder(output),
             seed=seed,
             duration_s=duration_s,
             progress=progress,
+            world=world,
             map_path=map_out,
         )
     if json_out:
@@ -656,11 +669,18 @@ def report_cmd(
         "recorded in the log).",
     ),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary table."),
+    recover: bool = typer.Option(
+        False,
+        "--recover",
+        help="Read what is intact of a damaged or truncated log (e.g. the .part left by a "
+        "crash) and say what was skipped.",
+    ),
 ) -> None:
     """Error statistics, coverage of the true surface and figures of a recorded mission.
 
     Writes report.json, one figure per plot and a self-contained report.html into the
-    output folder. Exit codes: 0 ok, 1 a --fail-if gate holds, 2 bad input.
+    output folder, all together and only on success. Exit codes: 0 ok, 1 a --fail-if gate
+    holds, 2 bad input (a damaged log included: see --recover).
     """
     from rich.table import Table
     from rich.text import Text
@@ -668,14 +688,26 @@ def report_cmd(
     from .errors import EXIT_GATE_FAILED
     from .report import evaluate_gates, parse_gate
     from .report.html import headline_rows, report_notes
-    from .report.output import _clean, report_log_file
+    from .report.output import FORMATS, _clean, build_log_report, check_report_dir, write_report
 
     fail_if = list(fail_if or [])
     for expr in fail_if:
         parse_gate(expr)  # syntax errors before any work
-    rep, paths, source = report_log_file(log, output, fmt, world=world)
+    if fmt not in FORMATS:
+        from .errors import ReportError
+
+        raise ReportError(
+            f"unknown figure format {fmt!r}",
+            where="--format",
+            hint=f"use one of {', '.join(FORMATS)}",
+        )
+    check_report_dir(output)
+    rep, source, recovery = build_log_report(log, world=world, recover=recover)
     doc = _clean(rep.to_dict())
-    results = evaluate_gates(doc, fail_if)
+    results = evaluate_gates(doc, fail_if)  # a gate that cannot be evaluated: nothing written
+    paths = write_report(rep, output, fmt)
+    if recovery is not None:
+        console.print(Text(f"recovered: {recovery.describe()}"), highlight=False)
     if json_out:
         emit_json(doc)
     elif not quiet:
@@ -725,6 +757,27 @@ def export_ros2_cmd(
         console.print(
             f"wrote {escape(str(res.path))} ({distro}): {escape(counts)}", highlight=False
         )
+
+
+@app.command("recover")
+@handle_errors
+def recover_cmd(
+    log: str = typer.Argument(
+        ..., help="Damaged or truncated MCAP log, e.g. log.mcap.part left by a killed run."
+    ),
+    output: str = typer.Option(..., "-o", "--output", help="Valid, indexed MCAP log to write."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No summary line."),
+) -> None:
+    """Rewrite the readable chunks of a damaged or truncated log into a valid, indexed MCAP.
+
+    Chunks whose CRC fails are skipped; reading stops at a partial record (the end of a
+    killed run's .part). Exit codes: 0 written, 2 nothing readable or bad paths.
+    """
+    from .recording import recover_log
+
+    rec = recover_log(log, output)
+    if not quiet:
+        console.print(f"wrote {escape(output)}: {escape(rec.describe())}", highlight=False)
 
 
 @app.command("demo")

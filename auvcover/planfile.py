@@ -22,9 +22,9 @@ import numpy as np
 
 from .bathymetry.core import Bathymetry
 from .errors import AuvcoverError
-from .fileio import atomic_path, atomic_write_text, check_output_path
+from .fileio import atomic_path, atomic_write_text, check_distinct_outputs, check_output_path
 from .mission.build import build_mission, mission_text, planning_prior, relative_source
-from .mission.schema import Mission, apply_overrides, check_sonar_range
+from .mission.schema import Mission, apply_overrides, check_sonar_range, check_world_source
 from .planning.core import cone_bias_warnings, plan
 from .planning.geojson import GeojsonCrs, check_geojson_crs, plan_to_geojson, prj_text
 from .planning.types import CoveragePlan, PlanParams
@@ -175,6 +175,43 @@ def plan_summary(cplan: CoveragePlan, mission_path: str | None = None) -> dict[s
     }
 
 
+#: planning work above which ``plan`` refuses before slicing: levels × the data's horizontal
+#: perimeter / ``transit_step_m`` (the seabed and transit checks sample every path at that
+#: step). The 1000 × 1000 m benchmark grid at 20 levels is 1.6·10⁵; a pier scaled ×100
+#: (260 levels, 1.4·10⁷) took 118 s on the 2-core machine, ×1000 would take hours
+MAX_PLAN_WORK = 5_000_000
+
+
+def check_plan_work(bathy: Bathymetry, params: PlanParams) -> None:
+    """Refuse, before any slicing, a plan whose work exceeds :data:`MAX_PLAN_WORK` (a mesh
+    in the wrong units, a kilometre-scale structure at a metre-scale offset), naming the
+    options that reduce it."""
+    from .errors import PlanningError
+    from .planning.levels import delta_lambda, validate_params
+
+    validate_params(params)
+    step = delta_lambda(params.offset_m, params.aperture_rad, params.overlap)
+    shallow, deep = bathy.depth_range_m
+    if params.levels_m is not None:
+        n_levels = len(params.levels_m)
+    else:
+        top = params.top_depth_m if params.top_depth_m is not None else shallow + 0.5 * step
+        bottom = params.bottom_depth_m if params.bottom_depth_m is not None else deep
+        n_levels = max(1, int((bottom - top) / step) + 1)
+    (n0, e0), (n1, e1) = bathy.bounds_ne
+    perimeter = 2.0 * ((n1 - n0) + (e1 - e0))
+    work = n_levels * perimeter / params.transit_step_m
+    if work > MAX_PLAN_WORK:
+        raise PlanningError(
+            f"the plan would slice {n_levels} levels Δλ = {step:.3g} m apart over "
+            f"{n1 - n0:.0f} × {e1 - e0:.0f} m (work {work:.2g} > {MAX_PLAN_WORK:.0e}): a "
+            "structure this large for this offset takes hours",
+            where="--offset-m",
+            hint="check the file's units, raise --offset-m, or restrict the levels with "
+            "--top-depth-m/--bottom-depth-m or --levels-m",
+        )
+
+
 def frame_hint(bathy: Bathymetry, *, z_is_depth: bool, file_frame: str) -> str | None:
     """ "did you mean ...?" when the file's frame looks wrong, else None.
 
@@ -222,19 +259,25 @@ def plan_file(
     """
     from .bathymetry import load
 
-    mission_path = check_output_path(output, "--output")
-    plot_path = check_output_path(plot, "--plot") if plot else None
-    geojson_path = check_output_path(geojson, "--geojson") if geojson else None
+    check_distinct_outputs({"--output": output, "--plot": plot, "--geojson": geojson})
+    keep = {"inputs": (source,), "special": True}
+    mission_path = check_output_path(output, "--output", **keep)
+    plot_path = check_output_path(plot, "--plot", **keep) if plot else None
+    geojson_path = check_output_path(geojson, "--geojson", **keep) if geojson else None
     geojson_crs = GeojsonCrs(geojson_crs)
     base = Mission()
     if overrides:  # fail on a bad --set before the (possibly long) planning
         base = apply_overrides(Mission(), overrides, check_range=False)[0]
+        if base.world.source != Mission().world.source:  # run would fail on a bad one
+            folder = mission_path.resolve().parent
+            check_world_source(replace(base, base_dir=folder), "--set world.source")
     params = replace(
         params,
         speed_mps=base.control.horizontal.sway_speed_mps,
         transit_speed_mps=base.vehicle.transit_speed_mps,
     )
     bathy = planning_prior(load(source, z_is_depth=z_is_depth, file_frame=file_frame), base)
+    check_plan_work(bathy, params)
     if geojson_path is not None:  # an unusable CRS fails before the (possibly long) planning
         check_geojson_crs(bathy.crs, geojson_crs)
     hint = frame_hint(bathy, z_is_depth=z_is_depth, file_frame=file_frame)

@@ -90,10 +90,12 @@ from ..control.hold import CrossTrackHold, DepthHold, goto_setpoint, heading_rat
 from ..control.horizontal import RECOVERY, HorizontalFollower
 from ..control.setpoint import Setpoint, merge_setpoints, vehicle_limits
 from ..control.vertical import VerticalFollower
+from ..errors import MissionError
 from ..planning.types import Loop
-from .schema import Mission
+from .schema import MAX_SIMULATED_STEPS, Mission
 
 __all__ = [
+    "check_run_budget",
     "Undetected",
     "UNDETECTED",
     "Executor",
@@ -643,3 +645,29 @@ def make_executor(mission: Mission) -> Executor:
     if mission.type == "transect":
         return TransectExecutor(mission)
     return CoverageExecutor(mission)
+
+
+def check_run_budget(m: Mission, duration_s: float | None, where: str) -> None:
+    """Refuse a run whose simulated length (``duration_s`` if given, else the mission
+    timeout: ``executor.mission_timeout_s`` or ``timeout_factor`` × the planned duration ×
+    laps) takes more than :data:`MAX_SIMULATED_STEPS` steps of ``executor.dt_s``."""
+    ex = m.executor
+    limit = max(ex.mission_timeout_s, ex.timeout_factor * expected_duration(m))
+    key = (
+        "executor.laps"
+        if limit > ex.mission_timeout_s and ex.laps > 1
+        else ("executor.mission_timeout_s" if limit == ex.mission_timeout_s else "plan")
+    )
+    if duration_s is not None and duration_s < limit:
+        limit, key = float(duration_s), "--duration-s"
+    steps = limit / ex.dt_s
+    if steps > MAX_SIMULATED_STEPS:
+        if ex.dt_s < 0.01 and key != "--duration-s":
+            key = "executor.dt_s"
+        raise MissionError(
+            f"the run could last {limit:.3g} simulated s, {steps:.3g} steps of executor.dt_s = "
+            f"{ex.dt_s:g} s, more than {MAX_SIMULATED_STEPS:.0e}",
+            where=key if key.startswith("--") else f"{where}{key}",
+            hint="lower executor.laps or executor.mission_timeout_s, raise executor.dt_s, or "
+            f"cap the run with --duration-s (at most {MAX_SIMULATED_STEPS * ex.dt_s:.3g} s)",
+        )

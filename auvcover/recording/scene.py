@@ -27,9 +27,12 @@ def mesh_from_glb(data: bytes) -> trimesh.Trimesh:
     return loaded
 
 
-def scene_mesh(path: str | os.PathLike[str], topic: str = reg.WORLD_MESH) -> trimesh.Trimesh | None:
-    """The mesh of the first model on ``topic`` in the log at ``path``, or None."""
-    for _topic, _ns, msg in iter_log_messages(path, [topic]):
+def scene_mesh(
+    path: str | os.PathLike[str], topic: str = reg.WORLD_MESH, *, recover: bool = False
+) -> trimesh.Trimesh | None:
+    """The mesh of the first model on ``topic`` in the log at ``path``, or None
+    (``recover``: read a damaged or truncated log's intact chunks)."""
+    for _topic, _ns, msg in iter_log_messages(path, [topic], recover=recover):
         for ent in getattr(msg, "entities", []):
             for model in getattr(ent, "models", []):
                 if model.data:
