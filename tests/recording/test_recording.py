@@ -191,3 +191,20 @@ def test_sigkill_leaves_recoverable_chunks(tmp_path):
     np.testing.assert_allclose(np.diff(log.t), 0.2, atol=1e-9)
     assert log.true_pose[100, 0] == pytest.approx(10.0)
     time.sleep(0)
+
+
+def test_chunk_reader_matches_mcap_reader(tmp_path):
+    """read_log's own chunk scan (many small chunks here) gives what mcap's record-by-record
+    reader gives, and every message of the channels asked for."""
+    from auvcover.recording import iter_log_messages
+
+    path = _write(tmp_path / "c.mcap", n=120, chunk_size=2048)
+    fast, slow = read_log(path), read_log(path, recover=True)
+    assert len(fast.t) == 120
+    for key in ("t", "true_pose", "est_pose", "true_distance_m", "loop_index"):
+        np.testing.assert_array_equal(getattr(fast, key), getattr(slow, key))
+    np.testing.assert_array_equal(fast.regions["front"].d, slow.regions["front"].d)
+    with open(path, "rb") as f:
+        ref = [(ch.topic, m.log_time) for _, ch, m in make_reader(f).iter_messages([reg.ERRORS])]
+    got = [(topic, ns) for topic, ns, _ in iter_log_messages(path, [reg.ERRORS])]
+    assert sorted(got) == sorted(ref) and len(got) == 120
