@@ -60,8 +60,20 @@ class CoverageConfig:
         ge=0.0,
         lt=90.0,
     )
+    reach_m: float | None = field(
+        None,
+        doc="target faces lie within this horizontal distance of a planned path; empty uses Ω + the camera's range",
+        gt=0.0,
+    )
+    max_face_edge_m: float | None = field(
+        None,
+        doc="faces with a longer edge are split before coverage is measured (a pool's walls are a few big triangles); empty uses half the plan's footprint height",
+        gt=0.0,
+    )
     area_margin_m: float = field(
-        0.0, doc="the surveyed area is the planned paths' north/east box grown by this much", ge=0.0
+        0.0,
+        doc="the overhead survey's box is the target faces' north/east box grown by this much",
+        ge=0.0,
     )
     visibility_tolerance_m: float = field(
         0.05,
@@ -72,7 +84,12 @@ class CoverageConfig:
         0.5, doc="poses shallower than this (at the surface) are ignored", ge=0.0
     )
     overhead_altitude_m: float | None = field(
-        None, doc="overhead survey height above the summit; empty uses Ω", gt=0.0
+        None,
+        doc="overhead survey height above the summit; empty: the best depth for the camera (the band's bottom at its range on the cone's edge, overhead_clearance_m above the summit at least)",
+        gt=0.0,
+    )
+    overhead_clearance_m: float = field(
+        2.0, doc="the best overhead survey stays this far above the summit", ge=0.0
     )
     overhead_min_depth_m: float = field(
         1.0, doc="the overhead survey never flies shallower than this", ge=0.0

@@ -15,7 +15,7 @@ import trimesh
 from .. import __version__
 from ..recording.types import MissionLog
 from . import coverage as cov
-from . import metrics
+from . import metrics, standoff
 from .config import CameraConfig, ReportConfig
 
 __all__ = ["Report", "report", "planned_band", "surveyed_area"]
@@ -31,6 +31,10 @@ class Report:
     overhead : the same for the overhead lawnmower survey, or None.
     world_mesh : the true world used for coverage and figures, or None.
     config : settings used.
+    standoff_3d_m : (n,) per-sample 3D distance from the camera mount to the world [m], or
+        None (no world mesh).
+    clearance_3d_m : (n,) per-sample 3D hull clearance [m], or None (no world mesh or no
+        vehicle size in the log).
     """
 
     doc: dict[str, Any]
@@ -39,6 +43,8 @@ class Report:
     overhead: cov.CoverageResult | None = None
     world_mesh: trimesh.Trimesh | None = None
     config: ReportConfig = field(default_factory=ReportConfig)
+    standoff_3d_m: np.ndarray | None = None
+    clearance_3d_m: np.ndarray | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """The ``report.json`` document."""
@@ -73,6 +79,60 @@ def surveyed_area(log: MissionLog, margin_m: float) -> np.ndarray | None:
     return np.array([pts.min(axis=0) - margin_m, pts.max(axis=0) + margin_m])
 
 
+def _target_band_faces(log: MissionLog, mesh: trimesh.Trimesh, band, reach_m: float):
+    paths = [lp.path for lp in log.plan.loops]
+    region = cov.reach_region(paths, reach_m)
+    return cov.target_faces(mesh, band, None, 0.0, region)
+
+
+def _why_no_target(mesh: trimesh.Trimesh, band, reach_m: float, min_slope_deg: float) -> str:
+    c = mesh.triangles_center
+    in_band = (c[:, 2] >= band[0]) & (c[:, 2] <= band[1])
+    where = f"in the band {band[0]:.1f}–{band[1]:.1f} m"
+    if not in_band.any():
+        return (
+            f"the true world has no face {where} (its depth spans "
+            f"{mesh.bounds[0, 2]:.1f}–{mesh.bounds[1, 2]:.1f} m)"
+        )
+    return (
+        f"no face of the true world {where} within {reach_m:.1f} m of a planned path "
+        f"is steeper than {min_slope_deg:g}°"
+    )
+
+
+def _survey_depth(
+    cfg: ReportConfig, camera: cov.Camera, band, summit: float, omega: float
+) -> tuple[float, str]:
+    """Depth [m] of the overhead survey and how it was chosen (module docstring of coverage)."""
+    c = cfg.coverage
+    if c.overhead_altitude_m is not None:
+        depth, how = summit - c.overhead_altitude_m, "coverage.overhead_altitude_m above the summit"
+    else:
+        reach = float(band[1]) - camera.range_m * float(np.cos(0.5 * camera.aperture_rad))
+        ceiling = summit - c.overhead_clearance_m
+        if reach <= ceiling:
+            depth, how = reach, "the band's bottom at the camera's range on the cone's edge"
+        else:
+            depth, how = (
+                ceiling,
+                f"{c.overhead_clearance_m:g} m above the summit (coverage.overhead_clearance_m)",
+            )
+    if depth < c.overhead_min_depth_m:
+        depth, how = c.overhead_min_depth_m, "its minimum depth (coverage.overhead_min_depth_m)"
+    return float(depth), how
+
+
+def _split_large_faces(mesh: trimesh.Trimesh, max_edge_m: float) -> trimesh.Trimesh:
+    """``mesh`` itself, or a copy with every edge ≤ ``max_edge_m`` [m] when it has longer
+    ones: coverage is tested per face centroid, so faces must be small against the band."""
+    if float(mesh.edges_unique_length.max(initial=0.0)) <= max_edge_m:
+        return mesh
+    v, f = trimesh.remesh.subdivide_to_size(
+        mesh.vertices, mesh.faces, max_edge=max_edge_m, max_iter=16
+    )
+    return trimesh.Trimesh(v, f, process=False)
+
+
 def _coverage(log: MissionLog, mesh: trimesh.Trimesh, cfg: ReportConfig):
     plan = log.plan
     omega = _offset(log)
@@ -83,58 +143,125 @@ def _coverage(log: MissionLog, mesh: trimesh.Trimesh, cfg: ReportConfig):
     )
     plan_aperture = plan.params.aperture_rad if plan is not None else camera.aperture_rad
     band = planned_band(log, plan_aperture)
-    area = surveyed_area(log, cfg.coverage.area_margin_m)
+    area = surveyed_area(log, 0.0)
     if band is None or area is None:
         return None, None, {"reason": "the log has no plan: no target band or area"}
-    faces = cov.target_faces(mesh, band, area, np.radians(cfg.coverage.min_slope_deg))
+    reach = cfg.coverage.reach_m if cfg.coverage.reach_m is not None else omega + camera.range_m
+    mesh = _split_large_faces(mesh, cfg.coverage.max_face_edge_m or 0.5 * (band[1] - band[0]))
+    band_faces = _target_band_faces(log, mesh, band, reach)
+    slope = cov.face_slope_deg(mesh, band_faces)
+    steep = slope > cfg.coverage.min_slope_deg
+    if not steep.any():
+        return None, None, {"reason": _why_no_target(mesh, band, reach, cfg.coverage.min_slope_deg)}
+    overhang = cov.overhang_faces(mesh, band_faces)
+    centre = mesh.triangles_center[band_faces[steep]]
+    m = cfg.coverage.area_margin_m
+    target_box = np.array(
+        [centre[:, :2].min(axis=0) - m, centre[:, :2].max(axis=0) + m], dtype=float
+    )
     idx = cov.sample_poses(
         log.true_pose, cfg.coverage.pose_spacing_m, omega, cfg.coverage.max_depth_m
     )
     pos, axes = cov.following_cameras(np.asarray(log.true_pose)[idx], camera.mount_x_m)
-    follow = cov.camera_coverage(mesh, faces, pos, axes, camera, cfg.coverage)
+    follow_all = cov.camera_coverage(mesh, band_faces, pos, axes, camera, cfg.coverage)
+    follow = cov.subset(follow_all, steep, camera, cfg.coverage)
     follow.summary.update(
         band_m=[float(band[0]), float(band[1])],
         area_ne_m=area.tolist(),
+        reach_m=float(reach),
         offset_m=omega,
         min_slope_deg=cfg.coverage.min_slope_deg,
+        by_slope=cov.slope_class_table(follow_all, slope, overhang, camera),
     )
-    altitude = (
-        cfg.coverage.overhead_altitude_m if cfg.coverage.overhead_altitude_m is not None else omega
-    )
-    summit = cov.summit_depth(mesh, area)
-    depth = max(summit - altitude, cfg.coverage.overhead_min_depth_m)
-    overlap = plan.params.overlap
-    # footprint width on the summit, where the survey is closest to the structure; a
-    # structure that rises above the survey (an island) is seen first at the band's top
-    above = summit - depth if summit > depth else float(band[0]) - depth
-    spacing = 2.0 * above * np.tan(0.5 * camera.aperture_rad) * (1.0 - overlap)
+    summit = cov.summit_depth(mesh, target_box)
+    depth, how = _survey_depth(cfg, camera, band, summit, omega)
+    # footprint width on the band's top (its narrowest in the band), or on the summit when
+    # the survey flies below the band's top
+    above = max(float(band[0]) - depth, summit - depth, cfg.coverage.pose_spacing_m)
+    spacing = 2.0 * above * np.tan(0.5 * camera.aperture_rad) * (1.0 - plan.params.overlap)
     spacing = max(spacing, cfg.coverage.pose_spacing_m)
     note = None
-    if depth > summit - altitude + 1e-9:
+    gap = float(band[0]) - depth
+    if depth < summit - cfg.coverage.overhead_clearance_m - 1e-9 or gap > camera.range_m:
         top = f"{summit:.1f} m depth" if summit >= 0.0 else f"{-summit:.1f} m above the surface"
-        note = (
-            f"the structure rises to {top}: the overhead survey flies at its "
-            f"minimum depth {depth:.1f} m (coverage.overhead_min_depth_m) instead of "
-            f"{altitude:g} m above the summit"
-        )
-        gap = float(band[0]) - depth
+        note = f"the structure rises to {top}: the overhead survey flies at {depth:.1f} m ({how})"
         if gap > camera.range_m:
             note += (
                 f", {gap:.1f} m above the target band, beyond the camera's "
                 f"{camera.range_m:g} m range"
             )
-    opos, oaxes, info = cov.lawnmower_cameras(area, depth, spacing, cfg.coverage.pose_spacing_m)
-    over = cov.camera_coverage(mesh, faces, opos, oaxes, camera, cfg.coverage)
+    opos, oaxes, info = cov.lawnmower_cameras(
+        target_box, depth, spacing, cfg.coverage.pose_spacing_m
+    )
+    over_all = cov.camera_coverage(mesh, band_faces, opos, oaxes, camera, cfg.coverage)
+    over = cov.subset(over_all, steep, camera, cfg.coverage)
     over.summary.update(
         depth_m=float(depth),
+        depth_rule=how,
         altitude_above_summit_m=float(summit - depth),
+        altitude_above_band_top_m=float(band[0] - depth),
         summit_depth_m=float(summit),
         line_spacing_m=float(spacing),
+        area_ne_m=target_box.tolist(),
+        by_slope=cov.slope_class_table(over_all, slope, overhang, camera),
         **info,
     )
     if note is not None:
         over.summary["note"] = note
     return follow, over, None
+
+
+def _stats_3d(x: np.ndarray) -> dict[str, Any]:
+    v = np.asarray(x, dtype=float)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return {"n": 0, "mean": None, "rms": None, "p95": None, "min": None, "max": None}
+    return {
+        "n": int(v.size),
+        "mean": float(v.mean()),
+        "rms": float(np.sqrt(np.mean(v * v))),
+        "p95": float(np.percentile(v, 95.0)),
+        "min": float(v.min()),
+        "max": float(v.max()),
+    }
+
+
+def _hull_size(log: MissionLog) -> tuple[float, float, float] | None:
+    veh = (log.meta.get("mission") or {}).get("vehicle") or {}
+    try:
+        return (float(veh["length_m"]), float(veh["width_m"]), float(veh["height_m"]))
+    except (KeyError, TypeError, ValueError):
+        return None
+
+
+def _standoff(log: MissionLog, mesh: trimesh.Trimesh, cfg: ReportConfig, band_m: float):
+    """Per-sample 3D standoff and hull clearance, and their ``report.json`` sections."""
+    index = standoff.SurfaceIndex.of(mesh)
+    pose = np.asarray(log.true_pose, dtype=float)
+    s3 = standoff.standoff_3d(index, pose, cfg.camera.mount_x_m)
+    follow = metrics.following_mask(log)
+    off = np.asarray(log.offset_m, dtype=float)
+    doc = _stats_3d(s3[follow])
+    with np.errstate(invalid="ignore"):
+        near = np.abs(s3[follow] - off[follow]) <= band_m
+        flat = np.abs(np.asarray(log.true_distance_error_m, dtype=float)[follow]) <= band_m
+    doc.update(
+        definition="3D distance from the camera mount to the nearest point of the true world, while following",
+        mount_x_m=cfg.camera.mount_x_m,
+        band_m=band_m,
+        fraction_within_band=float(near.mean()) if near.size else None,
+        horizontal_fraction_within_band=float(flat.mean()) if flat.size else None,
+    )
+    size = _hull_size(log)
+    if size is None:
+        return s3, None, doc, {"reason": "the log records no vehicle size"}
+    c3 = standoff.hull_clearance_3d(index, pose, size)
+    cdoc = _stats_3d(c3)
+    cdoc.update(
+        definition="3D distance from the hull box to the true world, every sample",
+        hull_m=list(size),
+    )
+    return s3, c3, doc, cdoc
 
 
 def _aborted(log: MissionLog) -> bool:
@@ -154,6 +281,32 @@ def _events_doc(log: MissionLog) -> dict[str, Any]:
         "collision_count": counts.get("collision", 0),
         "counts": counts,
     }
+
+
+def _parameters(log: MissionLog, cfg: ReportConfig) -> dict[str, Any]:
+    """What the mission was asked to do: Ω, δh/δv, levels, seed, world and prior."""
+    m = log.meta.get("mission") or {}
+    ctrl = m.get("control") or {}
+    world = m.get("world") or {}
+    out: dict[str, Any] = {
+        "seed": log.meta.get("seed"),
+        "world": log.meta.get("world_source", world.get("source")),
+        "prior": world.get("prior"),
+        "delta_h_m": (ctrl.get("horizontal") or {}).get("offset_m"),
+        "delta_v_m": (ctrl.get("vertical") or {}).get("offset_m"),
+        "laps": (m.get("executor") or {}).get("laps"),
+    }
+    if log.plan is not None:
+        p = log.plan.params
+        out.update(
+            offset_m=float(p.offset_m),
+            aperture_deg=float(np.degrees(p.aperture_rad)),
+            overlap=float(p.overlap),
+            levels_m=[float(d) for d in log.plan.levels_m],
+            delta_lambda_m=float(log.plan.delta_lambda_m),
+            planned_path_m=float(sum(lp.length_m for lp in log.plan.loops)),
+        )
+    return out
 
 
 def report(
@@ -179,7 +332,9 @@ def report(
     ``n, mean, rms, std, p95, max``; p95 and max of |x|), ``coverage_fraction``,
     ``coverage``, ``overhead_survey``, ``per_loop``, ``per_behaviour``,
     ``time_per_behaviour_s``, ``time_per_state_s``, ``events``, ``turn90_count``,
-    ``recovery_count``, ``profile_lost_s``, ``loops``, ``transits``, ``clearance_m``.
+    ``recovery_count``, ``profile_lost_s``, ``loops``, ``transits``, ``clearance_m``,
+    ``standoff_3d_m`` and ``clearance_3d_m`` (``n, mean, rms, p95, min, max``, or a
+    ``reason``), ``event_log``, ``parameters``.
     """
     cfg = config or ReportConfig()
     if camera is not None:
@@ -213,6 +368,8 @@ def report(
     doc["recovery_count"] = ev["recovery_count"]
     doc["profile_lost_s"] = metrics.profile_lost_time(log, dt)
     doc["events"] = ev
+    doc["event_log"] = metrics.event_log(log)
+    doc["parameters"] = _parameters(log, cfg)
     doc["clearance_m"] = {
         "min": float(clearance.min()) if clearance.size else None,
         "mean": float(clearance.mean()) if clearance.size else None,
@@ -230,10 +387,17 @@ def report(
     doc["per_loop"] = loops
     doc["per_behaviour"] = metrics.behaviour_metrics(log)
     follow = over = None
+    s3 = c3 = None
+    doc["true_distance_error_m"]["definition"] = "horizontal, at the vehicle's depth"
     if world_mesh is None:
         doc["coverage"] = {"reason": "no world mesh"}
         doc["overhead_survey"] = {"reason": "no world mesh"}
+        doc["standoff_3d_m"] = {"reason": "no world mesh"}
+        doc["clearance_3d_m"] = {"reason": "no world mesh"}
     else:
+        s3, c3, doc["standoff_3d_m"], doc["clearance_3d_m"] = _standoff(
+            log, world_mesh, cfg, cfg.figures.distance_band_m
+        )
         follow, over, why = _coverage(log, world_mesh, cfg)
         if follow is None:
             doc["coverage"] = dict(why)
@@ -243,5 +407,12 @@ def report(
             doc["overhead_survey"] = over.summary
             doc["coverage_fraction"] = follow.summary["fraction"]
     return Report(
-        doc=doc, log=log, coverage=follow, overhead=over, world_mesh=world_mesh, config=cfg
+        doc=doc,
+        log=log,
+        coverage=follow,
+        overhead=over,
+        world_mesh=world_mesh,
+        config=cfg,
+        standoff_3d_m=s3,
+        clearance_3d_m=c3,
     )

@@ -6,12 +6,17 @@ Target surface
     The faces of the TRUE world mesh that the plan set out to image: a face is a target when
     (1) its centroid depth is in the planned band ``[min level − F/2, max level + F/2]``, where
     F = 2·Ω·tan(α/2) is the footprint height of the plan (paper §5.1, Fig. 10);
-    (2) its centroid lies in the surveyed area, the north/east bounding box of the planned
-    paths (grown by ``area_margin_m``);
+    (2) it is within reach of a planned path: its centroid lies within ``reach_m`` (default
+    Ω + the camera's useful range) horizontally of a planned loop's path (a shapely buffer
+    of the paths), so the walls of a pool, outside the box of the loop inside it, are
+    targets;
     (3) it is steep, ``|n_z| < cos(min_slope)``: walls and flanks that face the water
     sideways. Flat bottom, ceilings and the base or underside of a solid model
     (``|n_z| ≈ 1``) are not targets: they are what an overhead survey or the vertical
     follower images, not the horizontal loops.
+    The breakdown by slope class (:data:`SLOPE_CLASSES`) counts every face of (1) and (2),
+    flat ones too; a face is an *overhang* when a vertical ray up from just off either side
+    of it meets the world (rock above its water side too), and it joins the > 80° class.
     Which side of a face is water is not taken from the winding (meshes from grids and
     unwelded OBJ files are not reliably oriented); it follows from visibility below: a face
     seen first by a ray from the camera, which is in the water, is seen from its water side.
@@ -33,10 +38,13 @@ Poses
     the axis is the heading in the horizontal plane.
 
 Overhead survey (for comparison, computed the same way)
-    A constant-depth lawnmower over the same area with the camera looking straight down,
-    the same α and useful range, at ``overhead_altitude_m`` (default Ω) above the summit of
-    the true world in the area, lines along north spaced by the footprint width at that
-    altitude, 2·A·tan(α/2)·(1 − overlap).
+    The best constant-depth lawnmower a user could fly with the same camera looking straight
+    down (same α and useful range R) over the target faces' north/east box: as deep as keeps
+    the band's bottom within range on the cone's edge, ``bottom − R·cos(α/2)``, but
+    ``overhead_clearance_m`` above the summit at least (and no shallower than
+    ``overhead_min_depth_m``); ``overhead_altitude_m`` instead fixes its height above the
+    summit. Lines run north, spaced by the footprint width on the band's top (its narrowest
+    in the band), 2·A·tan(α/2)·(1 − overlap) with A the height above the band's top.
 
 Implementation: a KD-tree (scipy ``cKDTree``) of target centroids culls faces by range per
 pose; cone and incidence tests are vectorised over (pose, face) pairs; visibility is one
@@ -55,6 +63,12 @@ from scipy.spatial import cKDTree
 from .config import CameraConfig, CoverageConfig
 
 __all__ = [
+    "SLOPE_CLASSES",
+    "reach_region",
+    "face_slope_deg",
+    "overhang_faces",
+    "slope_class_table",
+    "subset",
     "Camera",
     "CoverageResult",
     "target_faces",
@@ -64,6 +78,15 @@ __all__ = [
     "lawnmower_cameras",
     "summit_depth",
 ]
+
+#: slope classes of the breakdown: (label, lowest slope [deg], highest or None: up to 90° and
+#: every overhang)
+SLOPE_CLASSES: tuple[tuple[str, float, float | None], ...] = (
+    ("0–30°", 0.0, 30.0),
+    ("30–60°", 30.0, 60.0),
+    ("60–80°", 60.0, 80.0),
+    ("> 80° and overhangs", 80.0, None),
+)
 
 #: (pose, face) pairs processed per batch: bounds memory (~100 B per pair)
 _PAIRS_PER_CHUNK = 400_000
@@ -128,11 +151,20 @@ class CoverageResult:
         return np.isfinite(self.best_incidence_rad)
 
 
+def reach_region(paths_ne: list[np.ndarray], reach_m: float):
+    """The shapely region within ``reach_m`` [m] of the (k, 2) north/east paths."""
+    import shapely
+
+    lines = [shapely.LineString(p) if len(p) > 1 else shapely.Point(p[0]) for p in paths_ne]
+    return shapely.union_all([ln.buffer(reach_m) for ln in lines])
+
+
 def target_faces(
     mesh: trimesh.Trimesh,
     band_m: tuple[float, float],
     area_ne: np.ndarray | None,
     min_slope_rad: float,
+    region=None,
 ) -> np.ndarray:
     """Indices of the target faces (module docstring).
 
@@ -142,6 +174,8 @@ def target_faces(
     band_m : (top, bottom) depth band [m], top < bottom.
     area_ne : (2, 2) float ``[[n_min, e_min], [n_max, e_max]]`` [m], or None for no limit.
     min_slope_rad : faces must be steeper than this from horizontal [rad].
+    region : shapely geometry in (north, east) [m] (:func:`reach_region`) holding the
+        centroids, or None for no limit.
 
     Returns
     -------
@@ -149,7 +183,14 @@ def target_faces(
     """
     c = mesh.triangles_center
     nz = np.abs(mesh.face_normals[:, 2])
-    m = (c[:, 2] >= band_m[0]) & (c[:, 2] <= band_m[1]) & (nz < np.cos(min_slope_rad))
+    m = (c[:, 2] >= band_m[0]) & (c[:, 2] <= band_m[1])
+    if min_slope_rad > 0.0:
+        m &= nz < np.cos(min_slope_rad)
+    if region is not None:
+        import shapely
+
+        idx = np.flatnonzero(m)
+        m[idx] = shapely.contains_xy(region, c[idx, 0], c[idx, 1])
     if area_ne is not None:
         a = np.asarray(area_ne, dtype=float)
         m &= (
@@ -159,6 +200,79 @@ def target_faces(
             & (c[:, 1] <= a[1, 1])
         )
     return np.flatnonzero(m)
+
+
+def face_slope_deg(mesh: trimesh.Trimesh, faces: np.ndarray) -> np.ndarray:
+    """(k,) slope of the faces from horizontal [deg], 0 flat to 90 vertical."""
+    nz = np.abs(mesh.face_normals[np.asarray(faces, dtype=np.int64), 2])
+    return np.degrees(np.arccos(np.clip(nz, 0.0, 1.0)))
+
+
+def overhang_faces(mesh: trimesh.Trimesh, faces: np.ndarray, offset_m: float = 0.01) -> np.ndarray:
+    """(k,) bool: the world lies straight above both sides of the face (module docstring).
+
+    One vertical ray up from ``offset_m`` off each side of each centroid (one embree cast);
+    a side's ray that meets the world has rock above it. Flat faces (|n_z| > 0.99) are never
+    overhangs here: they are floors or ceilings.
+    """
+    f = np.asarray(faces, dtype=np.int64)
+    if not len(f):
+        return np.zeros(0, dtype=bool)
+    c = mesh.triangles_center[f]
+    n = mesh.face_normals[f]
+    origins = np.vstack([c + offset_m * n, c - offset_m * n])
+    up = np.tile([0.0, 0.0, -1.0], (len(origins), 1))
+    hit = np.zeros(len(origins), dtype=bool)
+    ray = mesh.ray.intersects_first(origins, up)
+    hit[np.asarray(ray) >= 0] = True
+    return hit[: len(f)] & hit[len(f) :] & (np.abs(n[:, 2]) <= 0.99)
+
+
+def slope_class_table(
+    res: CoverageResult, slope_deg: np.ndarray, overhang: np.ndarray, camera: Camera
+) -> list[dict[str, Any]]:
+    """Target area, imaged and good-incidence fractions per :data:`SLOPE_CLASSES` class.
+
+    slope_deg, overhang : (k,) per face of ``res``.
+    """
+    good = res.imaged & (
+        np.nan_to_num(res.best_incidence_rad, nan=np.inf) <= camera.good_incidence_rad
+    )
+    out = []
+    for label, lo, hi in SLOPE_CLASSES:
+        if hi is None:
+            m = (slope_deg >= lo) | overhang
+        else:
+            m = (slope_deg >= lo) & (slope_deg < hi) & ~overhang
+        total = float(res.area_m2[m].sum())
+        out.append(
+            {
+                "class": label,
+                "slope_min_deg": lo,
+                "slope_max_deg": hi,
+                "target_area_m2": total,
+                "fraction": float(res.area_m2[m & res.imaged].sum()) / total if total > 0 else None,
+                "fraction_good_incidence": float(res.area_m2[m & good].sum()) / total
+                if total > 0
+                else None,
+            }
+        )
+    return out
+
+
+def subset(res: CoverageResult, mask: np.ndarray, camera: Camera, cfg: CoverageConfig):
+    """The coverage of the faces ``mask`` (k,) bool of ``res``, with its own summary."""
+    sub = CoverageResult(
+        faces=res.faces[mask],
+        area_m2=res.area_m2[mask],
+        centroid=res.centroid[mask],
+        best_incidence_rad=res.best_incidence_rad[mask],
+        views=res.views[mask],
+        cameras=res.cameras,
+        summary={},
+    )
+    sub.summary.update(summarise(sub, camera, cfg))
+    return sub
 
 
 def sample_poses(

@@ -40,7 +40,28 @@ __all__ = [
     "loop_metrics",
     "behaviour_metrics",
     "track_length",
+    "TIMELINE_KINDS",
+    "event_log",
 ]
+
+#: events the report's timeline lists (table, distance plot, top view); ``safety`` is a
+#: safety behaviour's own event when the log has one
+TIMELINE_KINDS = (
+    "near_miss",
+    "collision",
+    "safety",
+    "turn90",
+    "turn180",
+    "recovery_start",
+    "recovery_resume",
+    "recovery_end",
+    "ceiling_turn",
+    "profile_lost",
+    "loop_timeout",
+    "approach_timeout",
+    "way_back",
+    "abort",
+)
 
 _STATS = ("n", "mean", "rms", "std", "p95", "max")
 
@@ -153,6 +174,41 @@ def profile_lost_time(log: MissionLog, dt: np.ndarray, mask: np.ndarray | None =
     return float(dt[sel].sum())
 
 
+def event_log(log: MissionLog) -> list[dict[str, Any]]:
+    """The timeline: every :data:`TIMELINE_KINDS` event, and ``behaviour`` events into or out
+    of a ``safety`` behaviour, with time [s], true position (north, east, depth [m]) at the
+    nearest sample, loop index and detail."""
+    t = np.asarray(log.t, dtype=float)
+    pose = np.asarray(log.true_pose, dtype=float)
+    li = np.asarray(log.loop_index, dtype=int)
+    out: list[dict[str, Any]] = []
+    for ev in log.events:
+        kind = ev.kind
+        if kind == "behaviour" and "safety" in (ev.detail.get("to"), ev.detail.get("from")):
+            kind = "safety"
+        if kind not in TIMELINE_KINDS:
+            continue
+        entry: dict[str, Any] = {"t_s": float(ev.t), "kind": kind, "detail": dict(ev.detail)}
+        if t.size:
+            i = int(np.clip(np.searchsorted(t, ev.t), 0, t.size - 1))
+            entry["ne_d_m"] = [float(v) for v in pose[i, :3]]
+            entry["loop"] = int(li[i])
+        out.append(entry)
+    return out
+
+
+def state_lengths(log: MissionLog, mask: np.ndarray) -> dict[str, float]:
+    """True track length [m] per executor state (dive, approach, follow, …) over ``mask``."""
+    state = np.asarray(log.state).astype(str)
+    out: dict[str, float] = {}
+    for label, s, e in runs(np.where(mask, state, "")):
+        if label:
+            out[label] = out.get(label, 0.0) + track_length(
+                log.true_pose[s : min(e + 1, len(state))]
+            )
+    return out
+
+
 def track_length(pose: np.ndarray) -> float:
     """3D length [m] of a pose track (n, ≥3) north, east, depth."""
     p = np.asarray(pose, dtype=float)[:, :3]
@@ -228,6 +284,7 @@ def loop_metrics(log: MissionLog) -> list[dict[str, Any]]:
             t_end_s=t1,
             duration_s=float(dt[m].sum()),
             length_m=float(sum(track_length(log.true_pose[s:e]) for lab, s, e in runs(m) if lab)),
+            length_by_state_m=state_lengths(log, m),
         )
         entry.update(error_metrics(log, m))
         entry["time_per_behaviour_s"] = time_per_label(log.behaviour, dt, m)

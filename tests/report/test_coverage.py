@@ -167,11 +167,12 @@ def test_report_coverage_and_overhead(circle, small_cylinder):
     # the target band is the planned footprint, which the loop images entirely
     assert doc["coverage_fraction"] == pytest.approx(1.0, abs=0.02)
     over = doc["overhead_survey"]
-    # Ω above the summit (the small cylinder's top at 10 m)
-    assert over["summit_depth_m"] == pytest.approx(10.0) and over["depth_m"] == pytest.approx(
-        10.0 - OMEGA
-    )
-    assert over["line_spacing_m"] == pytest.approx(2.0 * OMEGA * math.tan(math.radians(30.0)))
+    # the best survey for a 10 m camera would fly at 22.9 − 10·cos 30° = 14.2 m, inside the
+    # cylinder: it keeps coverage.overhead_clearance_m (2 m) above the summit at 10 m instead
+    assert over["summit_depth_m"] == pytest.approx(10.0) and over["depth_m"] == pytest.approx(8.0)
+    top = Z0 - half
+    assert over["line_spacing_m"] == pytest.approx(2.0 * (top - 8.0) * math.tan(math.radians(30.0)))
+    assert over["altitude_above_band_top_m"] == pytest.approx(top - 8.0)
     # vertical walls seen from above: grazing (90°) incidence, nothing imaged
     assert over["fraction"] == 0.0
     hist = cov["incidence_deg"]["histogram"]
@@ -202,3 +203,35 @@ def test_overhead_survey_over_an_island(circle):
     assert report_notes(doc) == [f"overhead survey: {over['note']}"]
     page = render_html(doc, {}, {})
     assert '<p class="note">overhead survey: the structure rises to 2.0 m' in page
+
+
+def test_slope_classes_of_a_cylinder(circle, small_cylinder):
+    """A vertical cylinder is all > 80°: the class table holds the whole target, the others
+    are empty (no area, no fraction)."""
+    doc = report(circle, world_mesh=small_cylinder).doc
+    for key in ("coverage", "overhead_survey"):
+        rows = {r["class"]: r for r in doc[key]["by_slope"]}
+        assert list(rows) == ["0–30°", "30–60°", "60–80°", "> 80° and overhangs"]
+        steep = rows["> 80° and overhangs"]
+        assert steep["target_area_m2"] == pytest.approx(doc[key]["target_area_m2"])
+        assert steep["fraction"] == pytest.approx(doc[key]["fraction"])
+        assert rows["0–30°"]["target_area_m2"] == 0.0 and rows["0–30°"]["fraction"] is None
+
+
+def test_targets_within_reach_outside_the_paths_box():
+    """Inside a tank (the inner wall of a tube of radius 20 m) a loop at r = 15 m: the wall
+    lies outside the loop's north/east box, within Ω + range of it."""
+    from auvcover.report.coverage import reach_region
+
+    tube = cylinder_mesh(20.0, 10.0, 30.0, 128, 40)
+    a = np.linspace(0.0, 2.0 * np.pi, 200)
+    path = np.column_stack([15.0 * np.cos(a), 15.0 * np.sin(a)])
+    box = np.array([path.min(axis=0), path.max(axis=0)])
+    band = (18.0, 22.0)
+    in_band = target_faces(tube, band, None, np.radians(20.0))
+    in_box = target_faces(tube, band, box, np.radians(20.0))
+    reach = target_faces(tube, band, None, np.radians(20.0), reach_region([path], 15.0))
+    assert len(in_box) < 0.6 * len(in_band)  # the box keeps only the wall's diagonals
+    assert set(reach) == set(in_band)
+    near = target_faces(tube, band, None, np.radians(20.0), reach_region([path], 4.0))
+    assert len(near) == 0  # the wall is 5 m from the loop

@@ -1,0 +1,143 @@
+"""3D standoff and hull clearance against the true world, per telemetry sample.
+
+The paper's distance (``true_distance_m`` of the log) is horizontal, at the vehicle's depth:
+the nearest return of a ray fan in the following plane. Over a flank that is closer below
+the vehicle than the wall ahead, the camera's real standoff is smaller. This module measures:
+
+standoff (3D)
+    distance from the camera mount (``camera.mount_x_m`` ahead of the vehicle origin, on
+    its heading) to the nearest point of the true world mesh;
+hull clearance (3D)
+    distance from the hull box (length × width × height of the log's vehicle, centred on
+    the origin, aligned with the heading) to the world, ≤ 0 when the world cuts into it.
+
+Nearest points are exact point–triangle distances (``trimesh.triangles.closest_point``) to the
+``_CANDIDATES`` triangles whose centroids are nearest (one scipy ``cKDTree`` query for all
+samples) of the world subdivided to edges ≤ ``_MAX_EDGE_M``: a triangle containing the true
+foot point has its centroid within 0.6 m of it, so a missed foot point is off tangentially
+and the error is second order (≤ 0.6² / 2d; measured ≤ 1 mm against trimesh's exact rtree
+query on the seamount, tests/report/test_standoff.py). The hull clearance alternates
+projections between the box and the surface (box point nearest the surface point, surface
+point nearest that box point, ``_HULL_ITERATIONS`` times): exact for a plane and for a wall
+parallel to a hull face, a distance to a real surface point (an upper bound) otherwise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+from scipy.spatial import cKDTree
+
+__all__ = ["SurfaceIndex", "standoff_3d", "hull_clearance_3d"]
+
+#: faces are split until no edge is longer [m] (bounds the centroid-to-foot-point offset)
+_MAX_EDGE_M = 1.0
+#: nearest centroids whose triangles are tested exactly
+_CANDIDATES = 6
+#: box ↔ surface projection rounds of the hull clearance
+_HULL_ITERATIONS = 2
+
+
+@dataclass(frozen=True, eq=False)
+class SurfaceIndex:
+    """Nearest-point queries against a triangle mesh (NED [m]).
+
+    triangles : (m, 3, 3) the mesh's triangles after subdivision to ≤ ``_MAX_EDGE_M``.
+    tree : cKDTree of their centroids.
+    """
+
+    triangles: np.ndarray
+    tree: cKDTree
+
+    @classmethod
+    def of(cls, mesh: trimesh.Trimesh) -> SurfaceIndex:
+        v, f = trimesh.remesh.subdivide_to_size(
+            np.asarray(mesh.vertices, dtype=float),
+            np.asarray(mesh.faces),
+            max_edge=_MAX_EDGE_M,
+            max_iter=12,
+        )
+        tri = np.asarray(v, dtype=float)[np.asarray(f)]
+        return cls(triangles=tri, tree=cKDTree(tri.mean(axis=1)))
+
+    def nearest(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Nearest surface points of ``points`` (n, 3) [m]: distances (n,) and points (n, 3).
+
+        Non-finite rows give NaN.
+        """
+        p = np.asarray(points, dtype=float).reshape(-1, 3)
+        dist = np.full(len(p), np.nan)
+        close = np.full(p.shape, np.nan)
+        ok = np.isfinite(p).all(axis=1)
+        if not ok.any():
+            return dist, close
+        q = p[ok]
+        k = min(_CANDIDATES, len(self.triangles))
+        _, idx = self.tree.query(q, k=k)
+        idx = np.asarray(idx).reshape(len(q), k)
+        cand = trimesh.triangles.closest_point(
+            self.triangles[idx.ravel()], np.repeat(q, k, axis=0)
+        ).reshape(len(q), k, 3)
+        d = np.linalg.norm(cand - q[:, None, :], axis=2)
+        best = np.argmin(d, axis=1)
+        rows = np.arange(len(q))
+        dist[ok] = d[rows, best]
+        close[ok] = cand[rows, best]
+        return dist, close
+
+
+def _mount_points(pose: np.ndarray, mount_x_m: float) -> np.ndarray:
+    p = np.asarray(pose, dtype=float)
+    return p[:, :3] + mount_x_m * np.column_stack(
+        [np.cos(p[:, 3]), np.sin(p[:, 3]), np.zeros(len(p))]
+    )
+
+
+def standoff_3d(index: SurfaceIndex, pose: np.ndarray, mount_x_m: float) -> np.ndarray:
+    """(n,) 3D distance [m] from the mount ``mount_x_m`` ahead of each pose (n, 4) (north,
+    east, depth [m], yaw [rad]) to the nearest world point; NaN for a non-finite pose."""
+    return index.nearest(_mount_points(pose, mount_x_m))[0]
+
+
+def _to_body(world: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    c, s = np.cos(pose[:, 3]), np.sin(pose[:, 3])
+    d = world - pose[:, :3]
+    return np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1], d[:, 2]])
+
+
+def _to_world(body: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    c, s = np.cos(pose[:, 3]), np.sin(pose[:, 3])
+    return pose[:, :3] + np.column_stack(
+        [c * body[:, 0] - s * body[:, 1], s * body[:, 0] + c * body[:, 1], body[:, 2]]
+    )
+
+
+def _box_distance(body: np.ndarray, half: np.ndarray) -> np.ndarray:
+    a = np.abs(body)
+    outside = np.linalg.norm(np.maximum(a - half, 0.0), axis=1)
+    inside = np.all(a < half, axis=1)
+    return np.where(inside, -np.min(half - a, axis=1), outside)
+
+
+def hull_clearance_3d(
+    index: SurfaceIndex, pose: np.ndarray, size_m: tuple[float, float, float]
+) -> np.ndarray:
+    """(n,) clearance [m] of the hull box ``size_m`` (length, width, height) at each pose
+    (n, 4) to the world (module docstring); NaN for a non-finite pose."""
+    p = np.asarray(pose, dtype=float).reshape(-1, 4)
+    half = 0.5 * np.asarray(size_m, dtype=float)
+    out = np.full(len(p), np.nan)
+    ok = np.isfinite(p).all(axis=1)
+    if not ok.any():
+        return out
+    p = p[ok]
+    _, surf = index.nearest(p[:, :3])
+    best = _box_distance(_to_body(surf, p), half)
+    for _ in range(_HULL_ITERATIONS):
+        box_pt = np.clip(_to_body(surf, p), -half, half)
+        _, surf = index.nearest(_to_world(box_pt, p))
+        best = np.minimum(best, _box_distance(_to_body(surf, p), half))
+    out[ok] = best
+    return out
