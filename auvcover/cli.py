@@ -538,7 +538,7 @@ def report_cmd(
     fail_if = list(fail_if or [])
     for expr in fail_if:
         parse_gate(expr)  # syntax errors before any work
-    rep, paths, source = report_log_file(log, output, fmt, world=world)
+    rep, paths, source = report_log_file(log, output, fmt, world=world, gates=fail_if)
     doc = _clean(rep.to_dict())
     results = evaluate_gates(doc, fail_if)
     if json_out:

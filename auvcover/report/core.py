@@ -406,6 +406,16 @@ def report(
             doc["coverage"] = follow.summary
             doc["overhead_survey"] = over.summary
             doc["coverage_fraction"] = follow.summary["fraction"]
+    missing: dict[str, str] = {}
+    if world_mesh is None:
+        for key in ("plan", "coverage_map", "view_3d_interactive"):
+            missing[key] = "no world mesh"
+    else:
+        if log.plan is None or not log.plan.loops:
+            missing["plan"] = "the log has no plan"
+        if follow is None:
+            missing["coverage_map"] = str(doc["coverage"].get("reason", "no coverage"))
+    doc["missing_figures"] = missing
     return Report(
         doc=doc,
         log=log,

@@ -135,6 +135,7 @@ class CoverageResult:
     views : (k,) int, number of poses imaging the face.
     cameras : (p, 3) float, camera positions used [m].
     summary : JSON-ready figures (see :meth:`summarise`).
+    triangles : (k, 3, 3) float, the faces' vertices [m] (for drawing).
     """
 
     faces: np.ndarray
@@ -144,6 +145,7 @@ class CoverageResult:
     views: np.ndarray
     cameras: np.ndarray
     summary: dict[str, Any]
+    triangles: np.ndarray | None = None
 
     @property
     def imaged(self) -> np.ndarray:
@@ -270,6 +272,7 @@ def subset(res: CoverageResult, mask: np.ndarray, camera: Camera, cfg: CoverageC
         views=res.views[mask],
         cameras=res.cameras,
         summary={},
+        triangles=None if res.triangles is None else res.triangles[mask],
     )
     sub.summary.update(summarise(sub, camera, cfg))
     return sub
@@ -445,6 +448,7 @@ def camera_coverage(
         views=views,
         cameras=positions,
         summary={},
+        triangles=mesh.triangles[faces],
     )
     res.summary.update(summarise(res, camera, cfg))
     return res

@@ -1,5 +1,7 @@
-"""One self-contained ``report.html``: tables of the headline figures and every plot
-embedded as a base64 ``data:`` URI (no external file, script or network access)."""
+"""One self-contained ``report.html``: the verdict, tables of the headline figures, coverage
+by slope class, the mission's parameters and events, every plot embedded as a base64
+``data:`` URI, and the interactive 3D view with plotly.js inlined once (no external file
+or network access)."""
 
 from __future__ import annotations
 
@@ -8,7 +10,7 @@ import html
 import json
 from typing import Any
 
-__all__ = ["render_html", "headline_rows"]
+__all__ = ["render_html", "headline_rows", "report_notes", "slope_class_rows", "verdict_rows"]
 
 _MIME = {"png": "image/png", "svg": "image/svg+xml"}
 
@@ -37,8 +39,9 @@ def _pct(v: Any) -> str:
     return "–" if v is None else f"{100.0 * v:.1f} %"
 
 
-def headline_rows(doc: dict[str, Any]) -> list[tuple[str, str]]:
-    """(label, value) rows of the headline figures, shared by the HTML and the terminal table."""
+def headline_rows(doc: dict[str, Any], *, coverage: bool = True) -> list[tuple[str, str]]:
+    """(label, value) rows of the headline figures, shared by the HTML and the terminal table
+    (the HTML shows coverage as the slope-class table instead: ``coverage=False``)."""
     m = doc.get("mission", {})
     rows = [
         ("mission", _fmt(m.get("name"))),
@@ -46,7 +49,7 @@ def headline_rows(doc: dict[str, Any]) -> list[tuple[str, str]]:
         ("loops completed / planned", f"{m.get('completed_loops')} / {m.get('planned_loops')}"),
     ]
     for key, label in (
-        ("true_distance_error_m", "true distance error [m]"),
+        ("true_distance_error_m", "true distance error (horizontal, at the vehicle's depth) [m]"),
         ("distance_error_m", "estimated distance error δ − d̂ [m]"),
         ("slope_deg", "slope [deg]"),
     ):
@@ -57,20 +60,51 @@ def headline_rows(doc: dict[str, Any]) -> list[tuple[str, str]]:
                 f"{_fmt(s.get('rms'))} / {_fmt(s.get('p95'))} / {_fmt(s.get('max'))}",
             )
         )
+    s3 = doc.get("standoff_3d_m", {})
+    if "reason" not in s3:
+        rows.append(
+            (
+                "3D standoff from the camera [m]: mean / min / p95 / max",
+                f"{_fmt(s3.get('mean'))} / {_fmt(s3.get('min'))} / {_fmt(s3.get('p95'))} / {_fmt(s3.get('max'))}",
+            )
+        )
+        band = s3.get("band_m")
+        rows.append(
+            (
+                f"samples within {_fmt(band, 1)} m of δ: 3D / horizontal",
+                f"{_pct(s3.get('fraction_within_band'))} / {_pct(s3.get('horizontal_fraction_within_band'))}",
+            )
+        )
+    c3 = doc.get("clearance_3d_m", {})
+    if "reason" not in c3:
+        rows.append(
+            (
+                "3D hull clearance [m]: min / mean",
+                f"{_fmt(c3.get('min'))} / {_fmt(c3.get('mean'))}",
+            )
+        )
     cov = doc.get("coverage", {})
     over = doc.get("overhead_survey", {})
-    rows.append(
-        (
-            "coverage: profile following / overhead survey",
-            f"{_pct(cov.get('fraction'))} / {_pct(over.get('fraction'))}",
+    if coverage:
+        rows.append(
+            (
+                "coverage: profile following / overhead survey",
+                f"{_pct(cov.get('fraction'))} / {_pct(over.get('fraction'))}",
+            )
         )
-    )
-    rows.append(
-        (
-            "good incidence: profile following / overhead",
-            f"{_pct(cov.get('fraction_good_incidence'))} / {_pct(over.get('fraction_good_incidence'))}",
+        rows.append(
+            (
+                "good incidence: profile following / overhead",
+                f"{_pct(cov.get('fraction_good_incidence'))} / {_pct(over.get('fraction_good_incidence'))}",
+            )
         )
-    )
+    if "depth_m" in over:
+        rows.append(
+            (
+                "overhead survey: depth / above the band's top / line spacing [m]",
+                f"{_fmt(over['depth_m'], 1)} / {_fmt(over.get('altitude_above_band_top_m'), 1)} / {_fmt(over.get('line_spacing_m'), 2)}",
+            )
+        )
     rows.append(
         ("90° turns / recoveries", f"{doc.get('turn90_count')} / {doc.get('recovery_count')}")
     )
@@ -79,8 +113,79 @@ def headline_rows(doc: dict[str, Any]) -> list[tuple[str, str]]:
     rows.append(
         ("near misses / collisions", f"{ev.get('near_miss_count')} / {ev.get('collision_count')}")
     )
-    rows.append(("min clearance [m]", _fmt(doc.get("clearance_m", {}).get("min"))))
+    rows.append(
+        ("min clearance logged by the run [m]", _fmt(doc.get("clearance_m", {}).get("min")))
+    )
     return rows
+
+
+def slope_class_rows(doc: dict[str, Any]) -> list[list[str]]:
+    """Rows of the coverage-by-slope table: class, target area, imaged and good-incidence
+    fractions for profile following and the overhead survey, then the steep target total."""
+    cov = doc.get("coverage", {})
+    over = doc.get("overhead_survey", {})
+    rows = []
+    for a, b in zip(cov.get("by_slope", []), over.get("by_slope", []), strict=False):
+        rows.append(
+            [
+                a["class"],
+                _fmt(a["target_area_m2"], 1),
+                _pct(a["fraction"]),
+                _pct(b["fraction"]),
+                _pct(a["fraction_good_incidence"]),
+                _pct(b["fraction_good_incidence"]),
+            ]
+        )
+    if "fraction" in cov:
+        rows.append(
+            [
+                f"target (steeper than {_fmt(cov.get('min_slope_deg'), 0)}°)",
+                _fmt(cov.get("target_area_m2"), 1),
+                _pct(cov.get("fraction")),
+                _pct(over.get("fraction")),
+                _pct(cov.get("fraction_good_incidence")),
+                _pct(over.get("fraction_good_incidence")),
+            ]
+        )
+    return rows
+
+
+SLOPE_HEADER = [
+    "slope class",
+    "area [m²]",
+    "imaged: following",
+    "imaged: overhead",
+    "good incidence: following",
+    "good incidence: overhead",
+]
+
+
+def verdict_rows(doc: dict[str, Any]) -> tuple[str, list[list[str]]]:
+    """The verdict ("PASS"/"FAIL"/"COMPLETED"/"INCOMPLETE") and its rows: each ``--fail-if``
+    gate with its value and pass/fail, or, without gates, completion and collisions."""
+    v = doc.get("verdict", {})
+    gates = v.get("gates") or []
+    if gates:
+        rows = [[g["expr"], _fmt(g["value"]), "FAIL" if g["failed"] else "pass"] for g in gates]
+        return ("FAIL" if any(g["failed"] for g in gates) else "PASS"), rows
+    m = doc.get("mission", {})
+    ev = doc.get("events", {})
+    done = m.get("completed_loops") == m.get("planned_loops") and not m.get("aborted")
+    rows = [
+        [
+            "loops completed / planned",
+            f"{m.get('completed_loops')} / {m.get('planned_loops')}",
+            "pass" if done else "FAIL",
+        ],
+        ["aborted", _fmt(m.get("aborted")), "FAIL" if m.get("aborted") else "pass"],
+        [
+            "collisions",
+            str(ev.get("collision_count", 0)),
+            "FAIL" if ev.get("collision_count") else "pass",
+        ],
+    ]
+    ok = done and not ev.get("collision_count")
+    return ("COMPLETED" if ok else "INCOMPLETE"), rows
 
 
 def report_notes(doc: dict[str, Any]) -> list[str]:
@@ -92,6 +197,11 @@ def report_notes(doc: dict[str, Any]) -> list[str]:
     over = doc.get("overhead_survey", {})
     if "note" in over:
         notes.append(f"overhead survey: {over['note']}")
+    s3 = doc.get("standoff_3d_m", {})
+    if "reason" in s3:
+        notes.append(f"3D standoff and hull clearance not computed: {s3['reason']}")
+    for key, why in (doc.get("missing_figures") or {}).items():
+        notes.append(f"figure {key} not drawn: {why}")
     return notes
 
 
@@ -103,8 +213,99 @@ def _table(header: list[str], rows: list[list[str]]) -> str:
     return f"<table><thead><tr>{th}</tr></thead><tbody>{body}</tbody></table>"
 
 
+def _param_rows(doc: dict[str, Any]) -> list[list[str]]:
+    p = doc.get("parameters", {})
+    prior = p.get("prior") or {}
+    moved = {k: v for k, v in prior.items() if v not in (0, 0.0, None, False)}
+    rows = [
+        ["Ω (plan offset) [m]", _fmt(p.get("offset_m"), 2)],
+        ["δh / δv [m]", f"{_fmt(p.get('delta_h_m'), 2)} / {_fmt(p.get('delta_v_m'), 2)}"],
+        ["levels [m]", ", ".join(f"{d:g}" for d in p.get("levels_m", [])) or "–"],
+        [
+            "Δλ [m] / aperture α [deg] / overlap",
+            f"{_fmt(p.get('delta_lambda_m'), 2)} / {_fmt(p.get('aperture_deg'), 0)} / {_fmt(p.get('overlap'), 2)}",
+        ],
+        ["planned path [m]", _fmt(p.get("planned_path_m"), 1)],
+        ["laps per loop", _fmt(p.get("laps"))],
+        ["seed", _fmt(p.get("seed"))],
+        ["world", _fmt(p.get("world"))],
+        ["world mesh used", _fmt(doc.get("mission", {}).get("world_mesh"))],
+        [
+            "prior",
+            ", ".join(f"{k} {v}" for k, v in moved.items()) if moved else "exact (the true world)",
+        ],
+    ]
+    return rows
+
+
+def _event_rows(doc: dict[str, Any]) -> list[list[str]]:
+    rows = []
+    for ev in doc.get("event_log", []):
+        pos = ev.get("ne_d_m")
+        detail = ", ".join(f"{k} {v}" for k, v in (ev.get("detail") or {}).items())
+        rows.append(
+            [
+                _fmt(ev["t_s"], 1),
+                ev["kind"],
+                str(ev.get("loop", "–")),
+                "–" if pos is None else f"{pos[0]:.1f}, {pos[1]:.1f}, {pos[2]:.1f}",
+                detail,
+            ]
+        )
+    return rows
+
+
+def _loop_rows(doc: dict[str, Any]) -> list[list[str]]:
+    rows = []
+    for lp in doc.get("per_loop", []):
+        te = lp.get("true_distance_error_m", {})
+        by = lp.get("length_by_state_m", {})
+        other = sum(v for k, v in by.items() if k not in ("follow", "approach", "dive"))
+        rows.append(
+            [
+                str(lp["index"]),
+                _fmt(lp.get("depth_m"), 1),
+                _fmt(lp.get("completed")),
+                _fmt(lp.get("duration_s"), 1),
+                _fmt(lp.get("planned_length_m"), 1),
+                _fmt(by.get("follow"), 1),
+                _fmt(by.get("approach"), 1),
+                _fmt(by.get("dive"), 1),
+                _fmt(other, 1) if other else "–",
+                _fmt(lp.get("length_m"), 1),
+                _fmt(te.get("rms")),
+                _fmt(te.get("max")),
+                str(lp.get("turn90_count", 0)),
+                str(lp.get("recovery_count", 0)),
+            ]
+        )
+    return rows
+
+
+_LOOP_HEADER = [
+    "loop",
+    "depth [m]",
+    "completed",
+    "duration [s]",
+    "planned [m]",
+    "flown following [m]",
+    "approach [m]",
+    "dive [m]",
+    "other [m]",
+    "flown total [m]",
+    "true err RMS [m]",
+    "true err max [m]",
+    "90° turns",
+    "recoveries",
+]
+
+
 def render_html(
-    doc: dict[str, Any], images: dict[str, tuple[str, bytes]], captions: dict[str, str]
+    doc: dict[str, Any],
+    images: dict[str, tuple[str, bytes]],
+    captions: dict[str, str],
+    view_3d: str | None = None,
+    plotly_js: str | None = None,
 ) -> str:
     """The report page.
 
@@ -113,53 +314,62 @@ def render_html(
     doc : the ``report.json`` document.
     images : figure name → (format ``png`` or ``svg``, encoded bytes).
     captions : figure name → caption.
+    view_3d : the interactive 3D view's ``<div>`` and script (:mod:`.interactive`), or None.
+    plotly_js : plotly.js, inlined once when ``view_3d`` is given.
     """
     name = html.escape(str(doc.get("mission", {}).get("name") or "mission"))
+    verdict, vrows = verdict_rows(doc)
+    colour = "#1a7f37" if verdict in ("PASS", "COMPLETED") else "#b42318"
     parts = [
         "<!DOCTYPE html>",
         '<html lang="en"><head><meta charset="utf-8">',
         f"<title>auvcover report: {name}</title>",
-        f"<style>{_CSS}</style></head><body>",
+        f"<style>{_CSS}</style>",
+    ]
+    if view_3d is not None and plotly_js is not None:
+        parts.append(f'<script type="text/javascript">{plotly_js}</script>')
+    parts += [
+        "</head><body>",
         f"<h1>auvcover report: {name}</h1>",
+        f'<h2 id="verdict">Verdict: <span style="color:{colour}">{verdict}</span></h2>',
+        _table(["check", "value", "result"], vrows),
         "<h2>Summary</h2>",
-        _table(["figure", "value"], [[a, b] for a, b in headline_rows(doc)]),
+        _table(["figure", "value"], [[a, b] for a, b in headline_rows(doc, coverage=False)]),
     ]
     parts += [f'<p class="note">{html.escape(n)}</p>' for n in report_notes(doc)]
-    loops = doc.get("per_loop", [])
+    srows = slope_class_rows(doc)
+    parts.append(
+        '<h2 id="coverage">Coverage by slope: profile following against the best overhead survey</h2>'
+    )
+    if srows:
+        over = doc.get("overhead_survey", {})
+        parts.append(_table(SLOPE_HEADER, srows))
+        parts.append(
+            "<p>Good incidence: the face seen at "
+            f"≤ {_fmt(doc.get('coverage', {}).get('camera', {}).get('good_incidence_deg'), 0)}°. "
+            "The overhead survey is the best lawnmower for the same camera: "
+            f"{html.escape(str(over.get('n_lines')))} lines at {_fmt(over.get('depth_m'), 1)} m depth "
+            f"({html.escape(str(over.get('depth_rule', '')))}), spaced {_fmt(over.get('line_spacing_m'), 2)} m. "
+            "Classes hold every face of the band within reach of the planned paths, flat ones too; "
+            "the last row is the steep target the headline figures count.</p>"
+        )
+    else:
+        why = doc.get("coverage", {}).get("reason", "not computed")
+        parts.append(f'<p class="note">no coverage figure: {html.escape(str(why))}</p>')
+    parts += ["<h2>Mission parameters</h2>", _table(["parameter", "value"], _param_rows(doc))]
+    if view_3d is not None:
+        parts += ['<h2 id="view3d">Interactive 3D view</h2>', view_3d]
+    erows = _event_rows(doc)
+    parts.append('<h2 id="events">Events</h2>')
+    if erows:
+        parts.append(
+            _table(["t [s]", "event", "loop", "true position N, E, D [m]", "detail"], erows)
+        )
+    else:
+        parts.append("<p>No near miss, collision, turn or recovery.</p>")
+    loops = _loop_rows(doc)
     if loops:
-        rows = []
-        for lp in loops:
-            te = lp.get("true_distance_error_m", {})
-            rows.append(
-                [
-                    str(lp["index"]),
-                    _fmt(lp.get("depth_m"), 1),
-                    _fmt(lp.get("completed")),
-                    _fmt(lp.get("duration_s"), 1),
-                    _fmt(lp.get("length_m"), 1),
-                    _fmt(te.get("rms")),
-                    _fmt(te.get("max")),
-                    str(lp.get("turn90_count", 0)),
-                    str(lp.get("recovery_count", 0)),
-                ]
-            )
-        parts += [
-            "<h2>Loops</h2>",
-            _table(
-                [
-                    "loop",
-                    "depth [m]",
-                    "completed",
-                    "duration [s]",
-                    "length [m]",
-                    "true err RMS [m]",
-                    "true err max [m]",
-                    "90° turns",
-                    "recoveries",
-                ],
-                rows,
-            ),
-        ]
+        parts += ["<h2>Loops</h2>", _table(_LOOP_HEADER, loops)]
     beh = doc.get("per_behaviour", {})
     if beh:
         rows = [

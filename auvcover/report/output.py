@@ -63,14 +63,29 @@ def report_json(rep: Report) -> str:
 
 
 def write_report(
-    rep: Report, out_dir: str | Path, fmt: str = "png", *, figures: bool = True
+    rep: Report,
+    out_dir: str | Path,
+    fmt: str = "png",
+    *,
+    figures: bool = True,
+    gates: list[str] | tuple[str, ...] = (),
 ) -> dict[str, Path]:
     """Write every output of ``rep`` into ``out_dir`` (created if its parent exists).
+
+    ``gates`` are ``--fail-if`` expressions: their results go into ``verdict`` of the
+    document and the page's verdict block (:func:`~auvcover.report.gates.evaluate_gates`).
 
     Returns
     -------
     name → path: ``json``, ``html`` and one entry per figure.
     """
+    from .gates import evaluate_gates
+
+    results = evaluate_gates(_clean(rep.to_dict()), list(gates))
+    rep.doc["verdict"] = {
+        "gates": [{"expr": r.gate.expr, "value": r.value, "failed": r.failed} for r in results],
+        "passed": not any(r.failed for r in results),
+    }
     if fmt not in FORMATS:
         raise ReportError(
             f"unknown figure format {fmt!r}",
@@ -95,8 +110,16 @@ def write_report(
                 else ("png", plots.figure_bytes(fig, "png", dpi))
             )
             captions[name] = plots.FIGURES.get(name, name)
+    view = plotly_js = None
+    if figures:
+        from .interactive import plotly_js as _plotly_js
+        from .interactive import view_3d_div
+
+        view = view_3d_div(rep)
+        plotly_js = _plotly_js() if view is not None else None
+    page = render_html(_clean(rep.to_dict()), images, captions, view, plotly_js)
     with atomic_path(out / "report.html") as tmp:
-        tmp.write_text(render_html(_clean(rep.to_dict()), images, captions), encoding="utf-8")
+        tmp.write_text(page, encoding="utf-8")
     paths["html"] = out / "report.html"
     return paths
 
@@ -108,6 +131,7 @@ def report_log_file(
     *,
     world: str | None = None,
     config: Any = None,
+    gates: list[str] | tuple[str, ...] = (),
 ) -> tuple[Report, dict[str, Path], str]:
     """Read ``log_path``, find its true world, compute the report and write it to ``out_dir``.
 
@@ -129,8 +153,9 @@ def report_log_file(
     mesh, source = world_mesh_for_log(log, log_path, world)
     rep = report(log, world_mesh=mesh, config=config)
     if mesh is None:
-        rep.doc["coverage"] = {"reason": source}
-        rep.doc["overhead_survey"] = {"reason": source}
+        for key in ("coverage", "overhead_survey", "standoff_3d_m", "clearance_3d_m"):
+            rep.doc[key] = {"reason": source}
+        rep.doc["missing_figures"] = {k: source for k in rep.doc.get("missing_figures", {})}
     rep.doc["mission"]["world_mesh"] = source
-    paths = write_report(rep, out_dir, fmt)
+    paths = write_report(rep, out_dir, fmt, gates=gates)
     return rep, paths, source

@@ -13,9 +13,10 @@ import os
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from matplotlib.colors import LightSource  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
 
 from ..bathymetry.core import Bathymetry  # noqa: E402
 from ..planning.types import CoveragePlan  # noqa: E402
@@ -54,9 +55,15 @@ def plot_plan(
     fmt: str | None = None,
 ) -> None:
     """Write the plan figure to ``path`` (format ``fmt``, default from the extension)."""
-    fig, (ax, side) = plt.subplots(
-        1, 2, figsize=(13, 6.2), gridspec_kw={"width_ratios": [1.35, 1]}, constrained_layout=True
-    )
+    fig = plan_figure(bathy, plan, title)
+    fig.savefig(path, dpi=110, format=fmt)
+
+
+def plan_figure(bathy: Bathymetry, plan: CoveragePlan, title: str | None = None) -> Figure:
+    """The plan figure (module docstring) as a matplotlib Figure on the Agg canvas."""
+    fig = Figure(figsize=(13, 6.2), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax, side = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1.35, 1]})
     dmin, dmax = bathy.depth_range_m
     if bathy.is_grid:
         d = bathy.depth
@@ -94,7 +101,7 @@ def plot_plan(
         )
     fig.colorbar(im, ax=ax, label="depth [m]", shrink=0.8)
     levels = sorted(set(plan.levels_m))
-    cmap = plt.get_cmap("autumn" if len(levels) < 2 else "plasma")
+    cmap = matplotlib.colormaps["autumn" if len(levels) < 2 else "plasma"]
     colour = {d: cmap(0.15 + 0.7 * i / max(len(levels) - 1, 1)) for i, d in enumerate(levels)}
     labelled: set[float] = set()
     for i, lp in enumerate(plan.loops):
@@ -164,5 +171,4 @@ def plot_plan(
     side.set_title("side view: levels and imaged bands")
     side.legend(loc="lower right", fontsize=8)
     side.grid(alpha=0.3)
-    fig.savefig(path, dpi=110, format=fmt)
-    plt.close(fig)
+    return fig

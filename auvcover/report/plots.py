@@ -37,6 +37,7 @@ __all__ = [
     "plot_top_view",
     "plot_side_view",
     "plot_3d",
+    "plot_plan_on_raster",
     "plot_error_histograms",
     "plot_coverage_map",
     "coverage_grid",
@@ -48,11 +49,12 @@ __all__ = [
 
 #: figure name → caption, in report order
 FIGURES: dict[str, str] = {
-    "distance_slope": "Distance to the profile and slope against time; δ band and behaviours shaded (paper Figs. 18, 21, 22).",
-    "top_view": "Top view: true and estimated trajectories over the true bathymetry, planned loops (paper Fig. 17).",
+    "plan": "The plan: offset paths by level over the true world's depth, start points, transits, and the levels with the band each images (paper Fig. 11).",
+    "distance_slope": "Distance to the profile (the paper's, horizontal at the vehicle's depth), the 3D standoff from the camera mount and the 3D hull clearance, and the slope against time; δ band and behaviours shaded, events marked, peaks beyond the axis marked ▲ (paper Figs. 18, 21, 22).",
+    "top_view": "Top view: true and estimated trajectories over the true bathymetry, planned loops, events (paper Fig. 17).",
     "side_view": "Transects: the true structure cut by the transect's vertical plane, with the true track coloured by behaviour and the navigation estimate (paper Fig. 19).",
-    "view_3d": "3D view of the target surface (imaged faces coloured) and the true trajectory.",
-    "error_histograms": "Histograms of the estimated and true distance errors and of the slope.",
+    "view_3d": "3D view of the target surface (imaged faces coloured by best incidence) and the true trajectory.",
+    "error_histograms": "Histograms (log scale) of the estimated and true distance errors and of the slope while following.",
     "coverage_map": "Coverage of the target surface unrolled around the structure: profile following against the overhead survey (paper Fig. 1).",
 }
 
@@ -68,6 +70,51 @@ _BEHAVIOUR_COLOURS = (
     "#ccb974",
     "#64b5cd",
 )
+
+
+#: timeline event kind → (colour, marker, legend label)
+_EVENT_STYLE = {
+    "collision": ("#d62728", "X", "collision"),
+    "near_miss": ("#ff7f0e", "v", "near miss"),
+    "safety": ("#9467bd", "P", "safety behaviour"),
+    "turn90": ("#17becf", "s", "90° turn"),
+    "turn180": ("#17becf", "D", "180° turn"),
+    "recovery_start": ("#8c564b", "o", "recovery"),
+    "recovery_resume": ("#8c564b", "o", "recovery"),
+    "recovery_end": ("#8c564b", ".", "recovery end"),
+    "ceiling_turn": ("#e377c2", "^", "ceiling turn"),
+    "profile_lost": ("#7f7f7f", "x", "profile lost"),
+    "loop_timeout": ("#000000", "*", "loop timeout"),
+    "approach_timeout": ("#000000", "*", "approach timeout"),
+    "way_back": ("#bcbd22", ">", "way back"),
+    "abort": ("#000000", "X", "abort"),
+}
+
+
+def _event_marks(ax, events: list[dict], *, top_view: bool = False) -> None:
+    """Timeline events: vertical lines against time, or markers at their true position."""
+    seen: set[str] = set()
+    for ev in events:
+        colour, marker, label = _EVENT_STYLE.get(ev["kind"], ("k", ".", ev["kind"]))
+        lab = None if label in seen else label
+        seen.add(label)
+        if top_view:
+            if "ne_d_m" in ev:
+                n, e, _ = ev["ne_d_m"]
+                ax.plot(
+                    e,
+                    n,
+                    marker,
+                    color=colour,
+                    mec="k",
+                    mew=0.5,
+                    ms=7,
+                    ls="none",
+                    label=lab,
+                    zorder=6,
+                )
+        else:
+            ax.axvline(ev["t_s"], color=colour, lw=0.9, ls="--", alpha=0.8, label=lab)
 
 
 def _new(figsize: tuple[float, float]) -> Figure:
@@ -99,11 +146,19 @@ def _shade_behaviours(ax, t: np.ndarray, behaviour: np.ndarray, legend: bool) ->
         )
 
 
-def plot_distance_slope(log: MissionLog, cfg: FigureConfig) -> Figure:
-    """Distance (true, estimated, δ ± band) and slope [deg] against time."""
+def plot_distance_slope(
+    log: MissionLog,
+    cfg: FigureConfig,
+    standoff_3d_m: np.ndarray | None = None,
+    clearance_3d_m: np.ndarray | None = None,
+    events: list[dict] | None = None,
+) -> Figure:
+    """Distance (true horizontal, estimated, δ ± band; 3D standoff and hull clearance when
+    given, (n,) [m]) and slope [deg] against time; timeline ``events`` as vertical lines;
+    samples above the distance axis as ▲ at its top."""
     t = np.asarray(log.t, dtype=float)
     beh = np.asarray(log.behaviour).astype(str)
-    fig = _new((11, 6))
+    fig = _new((13, 6.5))
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     off = np.asarray(log.offset_m, dtype=float)
     _shade_behaviours(ax1, t, beh, legend=True)
@@ -118,19 +173,45 @@ def plot_distance_slope(log: MissionLog, cfg: FigureConfig) -> Figure:
         label=f"δ ± {cfg.distance_band_m:g} m",
     )
     ax1.plot(t, off, color="k", lw=1.0, label="δ")
-    ax1.plot(t, log.true_distance_m, color="#c44e52", lw=0.8, label="true distance")
-    ax1.plot(
-        t, log.distance_estimate_m, color="#4c72b0", lw=0.8, alpha=0.8, label=r"estimated $\hat{d}$"
-    )
+    series = [
+        (np.asarray(log.true_distance_m, dtype=float), "#c44e52", "true distance (horizontal)"),
+        (np.asarray(log.distance_estimate_m, dtype=float), "#4c72b0", r"estimated $\hat{d}$"),
+    ]
+    if standoff_3d_m is not None:
+        series.append((np.asarray(standoff_3d_m, dtype=float), "#2ca02c", "3D standoff (camera)"))
+    if clearance_3d_m is not None:
+        series.append((np.asarray(clearance_3d_m, dtype=float), "#9467bd", "3D hull clearance"))
+    for y, colour, label in series:
+        ax1.plot(t, y, color=colour, lw=0.8, alpha=0.9, label=label)
     ax1.set_ylabel("distance [m]")
     finite = np.concatenate(
         [np.asarray(a, dtype=float)[np.isfinite(a)] for a in (log.true_distance_m, off)]
     )
     if finite.size:
-        ax1.set_ylim(
-            max(0.0, finite.min() - 1.0), np.percentile(finite, 99.5) + cfg.distance_band_m + 1.0
-        )
-    ax1.legend(loc="upper right", fontsize=7, ncol=4)
+        top = np.percentile(finite, 99.5) + cfg.distance_band_m + 1.0
+        low = min(0.0, *(float(np.nanmin(y)) for y, _, _ in series[2:] if np.isfinite(y).any()))
+        ax1.set_ylim(low, top)
+        over = np.zeros(t.size, dtype=bool)
+        with np.errstate(invalid="ignore"):
+            for y, _, _ in series:
+                over |= y > top
+        if over.any():
+            peak = max(
+                float(np.nanmax(np.where(over, y, np.nan))) for y, _, _ in series if (y > top).any()
+            )
+            starts = np.flatnonzero(over & ~np.concatenate([[False], over[:-1]]))
+            ax1.plot(
+                t[starts],
+                np.full(starts.size, top),
+                "^",
+                color="k",
+                ms=5,
+                clip_on=False,
+                label=f"beyond the axis (up to {peak:.1f} m)",
+            )
+    if events:
+        _event_marks(ax1, events)
+    ax1.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7)
     ax1.grid(alpha=0.3)
     ax2.plot(t, np.degrees(np.asarray(log.slope_rad, dtype=float)), color="#55a868", lw=0.8)
     ax2.axhline(0.0, color="k", lw=0.8)
@@ -190,17 +271,43 @@ def _view_box(log: MissionLog, mesh) -> np.ndarray:
     return np.array([lo, hi])
 
 
-def plot_top_view(log: MissionLog, mesh, cfg: FigureConfig) -> Figure:
-    """Trajectory (true and navigation) over the true depth, with planned loops and starts."""
-    fig = _new((8, 7))
+def plot_top_view(
+    log: MissionLog, mesh, cfg: FigureConfig, events: list[dict] | None = None, raster=None
+) -> Figure:
+    """Trajectory (true and navigation) over the true depth, with planned loops and starts,
+    land (above the surface) and no-data areas in the legend, timeline ``events`` marked.
+    ``raster`` is a precomputed :func:`depth_raster` over :func:`_view_box`."""
+    from matplotlib.patches import Patch
+
+    fig = _new((8.5, 7))
     ax = fig.subplots()
+    extra: list = []  # legend patches of the land and no-data areas
     if mesh is not None:
-        box = _view_box(log, mesh)
-        north, east, depth = depth_raster(mesh, box, cfg.raster_cells)
+        north, east, depth = (
+            raster
+            if raster is not None
+            else depth_raster(mesh, _view_box(log, mesh), cfg.raster_cells)
+        )
         if np.isfinite(depth).any():
+            ax.set_facecolor("0.85")
+            water = np.where(depth >= 0.0, depth, np.nan)
             im = ax.pcolormesh(
-                east, north, depth, cmap="viridis_r", shading="auto", rasterized=True
+                east, north, water, cmap="viridis_r", shading="auto", rasterized=True
             )
+            if (depth < 0.0).any():
+                ax.pcolormesh(
+                    east,
+                    north,
+                    np.where(depth < 0.0, 1.0, np.nan),
+                    cmap="Oranges",
+                    vmin=0.0,
+                    vmax=2.0,
+                    shading="auto",
+                    rasterized=True,
+                )
+                extra.append(Patch(facecolor=matplotlib.colormaps["Oranges"](0.5), label="land"))
+            if not np.isfinite(depth).all():
+                extra.append(Patch(facecolor="0.85", label="no data (no surface below)"))
             fig.colorbar(im, ax=ax, label="true depth [m]", shrink=0.8)
             ax.contour(
                 east,
@@ -227,10 +334,19 @@ def plot_top_view(log: MissionLog, mesh, cfg: FigureConfig) -> Figure:
     ep = np.asarray(log.est_pose, dtype=float)
     ax.plot(ep[:, 1], ep[:, 0], color="#4c72b0", lw=0.8, alpha=0.8, label="navigation")
     ax.plot(tp[:, 1], tp[:, 0], color="#c44e52", lw=1.0, label="true")
+    if events:
+        _event_marks(ax, events, top_view=True)
     ax.set_aspect("equal")
     ax.set_xlabel("east [m]")
     ax.set_ylabel("north [m]")
-    ax.legend(loc="upper right", fontsize=8, facecolor="0.8")
+    handles, _ = ax.get_legend_handles_labels()
+    ax.legend(
+        handles=handles + extra,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.1),
+        ncol=4,
+        fontsize=8,
+    )
     ax.set_title("top view")
     return fig
 
@@ -318,7 +434,7 @@ def plot_3d(log: MissionLog, mesh, coverage, cfg: FigureConfig) -> Figure:
         inc = np.degrees(coverage.best_incidence_rad[sel])
         im = np.isfinite(inc)
         ax.scatter(c[~im, 1], c[~im, 0], -c[~im, 2], s=2, c="0.7", depthshade=False, linewidths=0)
-        ax.scatter(
+        sc = ax.scatter(
             c[im, 1],
             c[im, 0],
             -c[im, 2],
@@ -330,6 +446,7 @@ def plot_3d(log: MissionLog, mesh, coverage, cfg: FigureConfig) -> Figure:
             depthshade=False,
             linewidths=0,
         )
+        fig.colorbar(sc, ax=ax, shrink=0.6, label="best incidence [deg] (grey: not imaged)")
         allp.append(np.column_stack([c[:, 1], c[:, 0], -c[:, 2]]))
     if log.plan is not None:
         for i, lp in enumerate(log.plan.loops):
@@ -374,18 +491,25 @@ def plot_error_histograms(log: MissionLog, cfg: FigureConfig) -> Figure:
         ),
         ("slope [deg]", np.degrees(np.asarray(log.slope_rad, dtype=float)[follow]), "#55a868"),
     )
-    fig = _new((11, 3.6))
-    for ax, (label, x, colour) in zip(fig.subplots(1, 3), series, strict=True):
+    titles = (
+        "estimated distance error",
+        "true distance error (horizontal, at the vehicle's depth)",
+        "estimated slope",
+    )
+    fig = _new((12, 3.8))
+    for ax, title, (label, x, colour) in zip(fig.subplots(1, 3), titles, series, strict=True):
+        ax.set_title(title, fontsize=9)
         x = x[np.isfinite(x)]
         if x.size:
             ax.hist(x, bins=cfg.histogram_bins, color=colour, alpha=0.85)
+            ax.set_yscale("log")
             ax.axvline(float(np.mean(x)), color="k", lw=1.0, label=f"mean {np.mean(x):.2f}")
             ax.axvline(0.0, color="0.4", lw=0.8, ls=":")
             ax.legend(fontsize=8)
         else:
             ax.text(0.5, 0.5, "no samples", ha="center", va="center", transform=ax.transAxes)
         ax.set_xlabel(label)
-        ax.set_ylabel("samples")
+        ax.set_ylabel("samples (log scale)")
         ax.grid(alpha=0.3)
     return fig
 
@@ -465,9 +589,18 @@ def plot_coverage_map(rep: Report, cfg: FigureConfig) -> Figure:
 def build_figures(rep: Report) -> dict[str, Figure]:
     """All report figures by name (see :data:`FIGURES`); coverage figures need a mesh."""
     cfg = rep.config.figures
-    figs = {
-        "distance_slope": plot_distance_slope(rep.log, cfg),
-        "top_view": plot_top_view(rep.log, rep.world_mesh, cfg),
+    events = rep.doc.get("event_log", [])
+    raster = None
+    if rep.world_mesh is not None:
+        raster = depth_raster(rep.world_mesh, _view_box(rep.log, rep.world_mesh), cfg.raster_cells)
+    figs: dict[str, Figure] = {}
+    if rep.log.plan is not None and rep.log.plan.loops and raster is not None:
+        figs["plan"] = plot_plan_on_raster(rep.log.plan, raster)
+    figs |= {
+        "distance_slope": plot_distance_slope(
+            rep.log, cfg, rep.standoff_3d_m, rep.clearance_3d_m, events
+        ),
+        "top_view": plot_top_view(rep.log, rep.world_mesh, cfg, events, raster),
         **(
             {"side_view": plot_side_view(rep.log, rep.world_mesh, cfg)}
             if rep.log.meta.get("type") == "transect"
@@ -479,6 +612,17 @@ def build_figures(rep: Report) -> dict[str, Figure]:
     if rep.coverage is not None:
         figs["coverage_map"] = plot_coverage_map(rep, cfg)
     return figs
+
+
+def plot_plan_on_raster(plan, raster) -> Figure:
+    """The plan figure (:func:`~auvcover.report.plan_plot.plot_plan`) drawn on the true
+    world's top-view depth raster (north (ny,), east (nx,), depth (ny, nx) [m])."""
+    from ..bathymetry.core import Bathymetry
+    from .plan_plot import plan_figure
+
+    north, east, depth = raster
+    bathy = Bathymetry(source="true world", origin=np.zeros(3), north=north, east=east, depth=depth)
+    return plan_figure(bathy, plan)
 
 
 def save_figure(fig: Figure, path: Path, fmt: str, dpi: int) -> None:

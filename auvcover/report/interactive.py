@@ -1,0 +1,187 @@
+"""The interactive 3D view of ``report.html`` (plotly, rotate and zoom in the browser).
+
+The structure (the true world clipped to the view box and decimated by vertex clustering),
+the planned paths, the true and estimated tracks, and the target faces: imaged ones coloured
+by best incidence (with its colorbar), the rest grey. The page embeds plotly.js once
+(:func:`plotly_js`, no network); :func:`view_3d_div` returns the figure's ``<div>`` and the
+script that draws it. Axes: east, north, −depth [m], at equal scale.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+import trimesh
+
+if TYPE_CHECKING:
+    from .core import Report
+
+__all__ = ["plotly_js", "view_3d_div", "decimate", "DIV_ID"]
+
+#: id of the 3D view's <div> in report.html
+DIV_ID = "view3d-interactive"
+#: at most this many structure faces after decimation
+_MAX_STRUCTURE_FACES = 30_000
+#: at most this many points per drawn track
+_MAX_TRACK_POINTS = 4_000
+
+
+def plotly_js() -> str:
+    """plotly.js, minified, to inline once in the page."""
+    from plotly.offline import get_plotlyjs
+
+    return get_plotlyjs()
+
+
+def decimate(mesh: trimesh.Trimesh, max_faces: int) -> trimesh.Trimesh:
+    """Vertex-clustering decimation: vertices snapped to a grid, merged, degenerate and
+    duplicate faces dropped, the cell doubled until at most ``max_faces`` remain."""
+    if len(mesh.faces) <= max_faces:
+        return mesh
+    extent = float(np.max(mesh.extents)) or 1.0
+    cell = extent * np.sqrt(2.0 / max(max_faces, 1)) / 2.0
+    for _ in range(20):
+        key = np.floor(mesh.vertices / cell).astype(np.int64)
+        uniq, inv = np.unique(key, axis=0, return_inverse=True)
+        inv = inv.reshape(-1)
+        sums = np.zeros((len(uniq), 3))
+        np.add.at(sums, inv, mesh.vertices)
+        verts = sums / np.bincount(inv, minlength=len(uniq))[:, None]
+        f = inv[mesh.faces]
+        ok = (f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 0] != f[:, 2])
+        f = np.unique(np.sort(f[ok], axis=1), axis=0) if ok.any() else f[ok]
+        if len(f) <= max_faces:
+            # np.sort above lost the winding, irrelevant for a shaded view
+            return trimesh.Trimesh(verts, f, process=False)
+        cell *= 1.5
+    return trimesh.Trimesh(verts, f, process=False)
+
+
+def _clip(mesh: trimesh.Trimesh, box_ne: np.ndarray) -> trimesh.Trimesh:
+    c = mesh.triangles_center
+    m = (
+        (c[:, 0] >= box_ne[0, 0])
+        & (c[:, 0] <= box_ne[1, 0])
+        & (c[:, 1] >= box_ne[0, 1])
+        & (c[:, 1] <= box_ne[1, 1])
+    )
+    sub = mesh.submesh([np.flatnonzero(m)], append=True) if m.any() else mesh
+    return sub if isinstance(sub, trimesh.Trimesh) else mesh
+
+
+def _every(p: np.ndarray, k: int) -> np.ndarray:
+    if len(p) <= k:
+        return p
+    return p[np.unique(np.linspace(0, len(p) - 1, k).astype(np.int64))]
+
+
+def _line(go, p: np.ndarray, name: str, colour: str, width: float, dash: str | None = None):
+    p = _every(np.asarray(p, dtype=float), _MAX_TRACK_POINTS)
+    return go.Scatter3d(
+        x=p[:, 1],
+        y=p[:, 0],
+        z=-p[:, 2],
+        mode="lines",
+        name=name,
+        line={"color": colour, "width": width, **({"dash": dash} if dash else {})},
+    )
+
+
+def view_3d_div(rep: Report) -> str | None:
+    """The figure's ``<div>`` and drawing script (plotly.js not included), or None when
+    there is nothing 3D to show (no world mesh)."""
+    import plotly.graph_objects as go
+
+    from .plots import _view_box
+
+    mesh = rep.world_mesh
+    if mesh is None:
+        return None
+    log = rep.log
+    traces = []
+    box = _view_box(log, mesh)
+    s = decimate(_clip(mesh, box), _MAX_STRUCTURE_FACES)
+    v, f = np.asarray(s.vertices, dtype=np.float32), np.asarray(s.faces, dtype=np.int32)
+    traces.append(
+        go.Mesh3d(
+            x=v[:, 1],
+            y=v[:, 0],
+            z=-v[:, 2],
+            i=f[:, 0],
+            j=f[:, 1],
+            k=f[:, 2],
+            color="#b9a27d",
+            opacity=0.45,
+            flatshading=True,
+            name=f"structure ({len(f)} faces)",
+            showlegend=True,
+            hoverinfo="skip",
+        )
+    )
+    cov = rep.coverage
+    if cov is not None and len(cov.faces):
+        from .plots import _subsample
+
+        sel = _subsample(len(cov.faces), rep.config.figures.max_mesh_faces)
+        inc = np.degrees(cov.best_incidence_rad[sel])
+        tri = cov.triangles[sel]
+        im = np.isfinite(inc)
+        for mask, name in ((im, "imaged target faces"), (~im, "target faces not imaged")):
+            if not mask.any():
+                continue
+            pv = tri[mask].reshape(-1, 3).astype(np.float32)
+            ijk = np.arange(len(pv), dtype=np.int32).reshape(-1, 3)
+            kw = (
+                {
+                    "intensity": inc[mask].astype(np.float32),
+                    "intensitymode": "cell",
+                    "colorscale": "Viridis",
+                    "cmin": 0.0,
+                    "cmax": 90.0,
+                    "colorbar": {"title": {"text": "best incidence [deg]"}, "len": 0.6},
+                }
+                if name.startswith("imaged")
+                else {"color": "#9a9a9a"}
+            )
+            traces.append(
+                go.Mesh3d(
+                    x=pv[:, 1],
+                    y=pv[:, 0],
+                    z=-pv[:, 2],
+                    i=ijk[:, 0],
+                    j=ijk[:, 1],
+                    k=ijk[:, 2],
+                    name=name,
+                    showlegend=True,
+                    flatshading=True,
+                    **kw,
+                )
+            )
+    if log.plan is not None:
+        for n, lp in enumerate(log.plan.loops):
+            path = np.column_stack([lp.path, np.full(len(lp.path), lp.depth_m)])
+            tr = _line(go, path, "planned paths", "#ff7f0e", 3, "dash")
+            tr.update(legendgroup="plan", showlegend=n == 0)
+            traces.append(tr)
+    traces.append(_line(go, log.est_pose[:, :3], "navigation estimate", "#4c72b0", 2))
+    traces.append(_line(go, log.true_pose[:, :3], "true track", "#c44e52", 3))
+    fig = go.Figure(traces)
+    fig.update_layout(
+        height=720,
+        margin={"l": 0, "r": 0, "t": 30, "b": 0},
+        title={"text": "3D view (drag to rotate, scroll to zoom)", "x": 0.01},
+        legend={"x": 0.0, "y": 1.0, "bgcolor": "rgba(255,255,255,0.7)"},
+        scene={
+            "aspectmode": "data",
+            "xaxis": {"title": {"text": "east [m]"}},
+            "yaxis": {"title": {"text": "north [m]"}},
+            "zaxis": {"title": {"text": "−depth [m]"}},
+        },
+    )
+    return fig.to_html(
+        full_html=False,
+        include_plotlyjs=False,
+        div_id=DIV_ID,
+        config={"displaylogo": False, "responsive": True},
+    )
