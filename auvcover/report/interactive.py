@@ -9,6 +9,8 @@ script that draws it. Axes: east, north, −depth [m], at equal scale.
 
 from __future__ import annotations
 
+import base64
+import json
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -76,112 +78,126 @@ def _every(p: np.ndarray, k: int) -> np.ndarray:
     return p[np.unique(np.linspace(0, len(p) - 1, k).astype(np.int64))]
 
 
-def _line(go, p: np.ndarray, name: str, colour: str, width: float, dash: str | None = None):
+def _array(a: np.ndarray) -> dict:
+    """A plotly.js typed array (``{dtype, bdata}``: base64 of the little-endian values),
+    4× smaller in the page than a JSON list of numbers."""
+    a = np.ascontiguousarray(a)
+    kind = {"f": "f4", "i": "i4", "u": "i4"}[a.dtype.kind]
+    a = a.astype("<" + kind, copy=False)
+    return {"dtype": kind, "bdata": base64.b64encode(a.tobytes()).decode("ascii")}
+
+
+def _line(p: np.ndarray, name: str, colour: str, width: float, dash: str | None = None) -> dict:
     p = _every(np.asarray(p, dtype=float), _MAX_TRACK_POINTS)
-    return go.Scatter3d(
-        x=p[:, 1],
-        y=p[:, 0],
-        z=-p[:, 2],
-        mode="lines",
-        name=name,
-        line={"color": colour, "width": width, **({"dash": dash} if dash else {})},
-    )
+    p = p[np.isfinite(p).all(axis=1)]
+    return {
+        "type": "scatter3d",
+        "x": _array(p[:, 1]),
+        "y": _array(p[:, 0]),
+        "z": _array(-p[:, 2]),
+        "mode": "lines",
+        "name": name,
+        "line": {"color": colour, "width": width, **({"dash": dash} if dash else {})},
+    }
+
+
+def _mesh(v: np.ndarray, f: np.ndarray, name: str, **kw) -> dict:
+    return {
+        "type": "mesh3d",
+        "x": _array(v[:, 1]),
+        "y": _array(v[:, 0]),
+        "z": _array(-v[:, 2]),
+        "i": _array(f[:, 0]),
+        "j": _array(f[:, 1]),
+        "k": _array(f[:, 2]),
+        "name": name,
+        "showlegend": True,
+        "flatshading": True,
+        **kw,
+    }
 
 
 def view_3d_div(rep: Report) -> str | None:
     """The figure's ``<div>`` and drawing script (plotly.js not included), or None when
-    there is nothing 3D to show (no world mesh)."""
-    import plotly.graph_objects as go
+    there is nothing 3D to show (no world mesh).
 
-    from .plots import _view_box
+    The figure is written as plotly.js JSON directly (traces ``mesh3d`` and ``scatter3d``),
+    without plotly's Python figure objects: their validation cost ~1 s for this page.
+    """
+    from .plots import _subsample, _view_box
 
     mesh = rep.world_mesh
     if mesh is None:
         return None
     log = rep.log
-    traces = []
     box = _view_box(log, mesh)
     s = decimate(_clip(mesh, box), _MAX_STRUCTURE_FACES)
     v, f = np.asarray(s.vertices, dtype=np.float32), np.asarray(s.faces, dtype=np.int32)
-    traces.append(
-        go.Mesh3d(
-            x=v[:, 1],
-            y=v[:, 0],
-            z=-v[:, 2],
-            i=f[:, 0],
-            j=f[:, 1],
-            k=f[:, 2],
+    traces = [
+        _mesh(
+            v,
+            f,
+            f"structure ({len(f)} faces)",
             color="#b9a27d",
             opacity=0.45,
-            flatshading=True,
-            name=f"structure ({len(f)} faces)",
-            showlegend=True,
             hoverinfo="skip",
         )
-    )
+    ]
     cov = rep.coverage
-    if cov is not None and len(cov.faces):
-        from .plots import _subsample
-
+    if cov is not None and len(cov.faces) and cov.triangles is not None:
         sel = _subsample(len(cov.faces), rep.config.figures.max_mesh_faces)
         inc = np.degrees(cov.best_incidence_rad[sel])
         tri = cov.triangles[sel]
         im = np.isfinite(inc)
-        for mask, name in ((im, "imaged target faces"), (~im, "target faces not imaged")):
-            if not mask.any():
-                continue
-            pv = tri[mask].reshape(-1, 3).astype(np.float32)
-            ijk = np.arange(len(pv), dtype=np.int32).reshape(-1, 3)
-            kw = (
-                {
-                    "intensity": inc[mask].astype(np.float32),
-                    "intensitymode": "cell",
-                    "colorscale": "Viridis",
-                    "cmin": 0.0,
-                    "cmax": 90.0,
-                    "colorbar": {"title": {"text": "best incidence [deg]"}, "len": 0.6},
-                }
-                if name.startswith("imaged")
-                else {"color": "#9a9a9a"}
-            )
+        if im.any():
+            pv = tri[im].reshape(-1, 3).astype(np.float32)
             traces.append(
-                go.Mesh3d(
-                    x=pv[:, 1],
-                    y=pv[:, 0],
-                    z=-pv[:, 2],
-                    i=ijk[:, 0],
-                    j=ijk[:, 1],
-                    k=ijk[:, 2],
-                    name=name,
-                    showlegend=True,
-                    flatshading=True,
-                    **kw,
+                _mesh(
+                    pv,
+                    np.arange(len(pv), dtype=np.int32).reshape(-1, 3),
+                    "imaged target faces",
+                    intensity=_array(inc[im].astype(np.float32)),
+                    intensitymode="cell",
+                    colorscale="Viridis",
+                    cmin=0.0,
+                    cmax=90.0,
+                    colorbar={"title": {"text": "best incidence [deg]"}, "len": 0.6},
+                )
+            )
+        if (~im).any():
+            pv = tri[~im].reshape(-1, 3).astype(np.float32)
+            traces.append(
+                _mesh(
+                    pv,
+                    np.arange(len(pv), dtype=np.int32).reshape(-1, 3),
+                    "target faces not imaged",
+                    color="#9a9a9a",
                 )
             )
     if log.plan is not None:
         for n, lp in enumerate(log.plan.loops):
             path = np.column_stack([lp.path, np.full(len(lp.path), lp.depth_m)])
-            tr = _line(go, path, "planned paths", "#ff7f0e", 3, "dash")
+            tr = _line(path, "planned paths", "#ff7f0e", 3, "dash")
             tr.update(legendgroup="plan", showlegend=n == 0)
             traces.append(tr)
-    traces.append(_line(go, log.est_pose[:, :3], "navigation estimate", "#4c72b0", 2))
-    traces.append(_line(go, log.true_pose[:, :3], "true track", "#c44e52", 3))
-    fig = go.Figure(traces)
-    fig.update_layout(
-        height=720,
-        margin={"l": 0, "r": 0, "t": 30, "b": 0},
-        title={"text": "3D view (drag to rotate, scroll to zoom)", "x": 0.01},
-        legend={"x": 0.0, "y": 1.0, "bgcolor": "rgba(255,255,255,0.7)"},
-        scene={
+    traces.append(_line(log.est_pose[:, :3], "navigation estimate", "#4c72b0", 2))
+    traces.append(_line(log.true_pose[:, :3], "true track", "#c44e52", 3))
+    layout = {
+        "height": 720,
+        "margin": {"l": 0, "r": 0, "t": 30, "b": 0},
+        "title": {"text": "3D view (drag to rotate, scroll to zoom)", "x": 0.01},
+        "legend": {"x": 0.0, "y": 1.0, "bgcolor": "rgba(255,255,255,0.7)"},
+        "scene": {
             "aspectmode": "data",
             "xaxis": {"title": {"text": "east [m]"}},
             "yaxis": {"title": {"text": "north [m]"}},
             "zaxis": {"title": {"text": "−depth [m]"}},
         },
-    )
-    return fig.to_html(
-        full_html=False,
-        include_plotlyjs=False,
-        div_id=DIV_ID,
-        config={"displaylogo": False, "responsive": True},
+    }
+    config = {"displaylogo": False, "responsive": True}
+    payload = json.dumps([traces, layout, config], separators=(",", ":")).replace("</", "<\\/")
+    return (
+        f'<div id="{DIV_ID}" class="plotly-graph-div" style="height:720px;width:100%"></div>\n'
+        f'<script type="text/javascript">(function(){{const a={payload};'
+        f'Plotly.newPlot("{DIV_ID}",a[0],a[1],a[2]);}})();</script>'
     )

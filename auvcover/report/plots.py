@@ -22,6 +22,7 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.ticker import NullLocator  # noqa: E402
 
 from ..recording.types import MissionLog  # noqa: E402
 from .config import FigureConfig  # noqa: E402
@@ -189,7 +190,7 @@ def plot_distance_slope(
     )
     if finite.size:
         top = np.percentile(finite, 99.5) + cfg.distance_band_m + 1.0
-        low = min(0.0, *(float(np.nanmin(y)) for y, _, _ in series[2:] if np.isfinite(y).any()))
+        low = min([0.0] + [float(np.nanmin(y)) for y, _, _ in series[2:] if np.isfinite(y).any()])
         ax1.set_ylim(low, top)
         over = np.zeros(t.size, dtype=bool)
         with np.errstate(invalid="ignore"):
@@ -202,16 +203,19 @@ def plot_distance_slope(
             starts = np.flatnonzero(over & ~np.concatenate([[False], over[:-1]]))
             ax1.plot(
                 t[starts],
-                np.full(starts.size, top),
+                np.full(starts.size, 0.975),
                 "^",
                 color="k",
                 ms=5,
-                clip_on=False,
+                transform=ax1.get_xaxis_transform(),
                 label=f"beyond the axis (up to {peak:.1f} m)",
             )
     if events:
         _event_marks(ax1, events)
-    ax1.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7)
+    n_entries = len(ax1.get_legend_handles_labels()[1])
+    ax1.legend(
+        loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, ncol=1 + (n_entries - 1) // 14
+    )
     ax1.grid(alpha=0.3)
     ax2.plot(t, np.degrees(np.asarray(log.slope_rad, dtype=float)), color="#55a868", lw=0.8)
     ax2.axhline(0.0, color="k", lw=0.8)
@@ -503,6 +507,8 @@ def plot_error_histograms(log: MissionLog, cfg: FigureConfig) -> Figure:
         if x.size:
             ax.hist(x, bins=cfg.histogram_bins, color=colour, alpha=0.85)
             ax.set_yscale("log")
+            # minor ticks of a log axis cost ~0.3 s of layout per panel and say little here
+            ax.yaxis.set_minor_locator(NullLocator())
             ax.axvline(float(np.mean(x)), color="k", lw=1.0, label=f"mean {np.mean(x):.2f}")
             ax.axvline(0.0, color="0.4", lw=0.8, ls=":")
             ax.legend(fontsize=8)

@@ -95,10 +95,13 @@ def _mount_points(pose: np.ndarray, mount_x_m: float) -> np.ndarray:
     )
 
 
-def standoff_3d(index: SurfaceIndex, pose: np.ndarray, mount_x_m: float) -> np.ndarray:
-    """(n,) 3D distance [m] from the mount ``mount_x_m`` ahead of each pose (n, 4) (north,
-    east, depth [m], yaw [rad]) to the nearest world point; NaN for a non-finite pose."""
-    return index.nearest(_mount_points(pose, mount_x_m))[0]
+def standoff_3d(
+    index: SurfaceIndex, pose: np.ndarray, mount_x_m: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """3D distance (n,) [m] from the mount ``mount_x_m`` ahead of each pose (n, 4) (north,
+    east, depth [m], yaw [rad]) to the nearest world point, and that point (n, 3); NaN for a
+    non-finite pose."""
+    return index.nearest(_mount_points(pose, mount_x_m))
 
 
 def _to_body(world: np.ndarray, pose: np.ndarray) -> np.ndarray:
@@ -122,10 +125,14 @@ def _box_distance(body: np.ndarray, half: np.ndarray) -> np.ndarray:
 
 
 def hull_clearance_3d(
-    index: SurfaceIndex, pose: np.ndarray, size_m: tuple[float, float, float]
+    index: SurfaceIndex,
+    pose: np.ndarray,
+    size_m: tuple[float, float, float],
+    centre_nearest: np.ndarray | None = None,
 ) -> np.ndarray:
     """(n,) clearance [m] of the hull box ``size_m`` (length, width, height) at each pose
-    (n, 4) to the world (module docstring); NaN for a non-finite pose."""
+    (n, 4) to the world (module docstring); NaN for a non-finite pose. ``centre_nearest``
+    (n, 3): the nearest world points of the pose origins when already known."""
     p = np.asarray(pose, dtype=float).reshape(-1, 4)
     half = 0.5 * np.asarray(size_m, dtype=float)
     out = np.full(len(p), np.nan)
@@ -133,7 +140,7 @@ def hull_clearance_3d(
     if not ok.any():
         return out
     p = p[ok]
-    _, surf = index.nearest(p[:, :3])
+    surf = index.nearest(p[:, :3])[1] if centre_nearest is None else centre_nearest[ok]
     best = _box_distance(_to_body(surf, p), half)
     for _ in range(_HULL_ITERATIONS):
         box_pt = np.clip(_to_body(surf, p), -half, half)

@@ -30,11 +30,11 @@ def test_standoff_matches_trimesh_exact_distance():
     r = rng.uniform(11.0, 20.0, 300)
     a = rng.uniform(0.0, 2.0 * np.pi, 300)
     pose = np.column_stack([r * np.cos(a), r * np.sin(a), rng.uniform(5.0, 35.0, 300), a])
-    got = standoff_3d(SurfaceIndex.of(mesh), pose, 0.0)
+    got, _ = standoff_3d(SurfaceIndex.of(mesh), pose, 0.0)
     _, ref, _ = trimesh.proximity.closest_point(mesh, pose[:, :3])
     assert np.max(np.abs(got - ref)) < 1e-3
     # the mount 0.5 m along the heading (radially out here) is 0.5 m farther
-    out = standoff_3d(SurfaceIndex.of(mesh), pose, 0.5)
+    out, _ = standoff_3d(SurfaceIndex.of(mesh), pose, 0.5)
     side = (pose[:, 2] > 10.5) & (pose[:, 2] < 29.5)  # beside the wall, not over the ends
     np.testing.assert_allclose(out[side] - got[side], 0.5, atol=2e-3)
 
