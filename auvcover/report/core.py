@@ -238,7 +238,7 @@ def _standoff(log: MissionLog, mesh: trimesh.Trimesh, cfg: ReportConfig, band_m:
     """Per-sample 3D standoff and hull clearance, and their ``report.json`` sections."""
     index = standoff.SurfaceIndex.of(mesh)
     pose = np.asarray(log.true_pose, dtype=float)
-    s3, nearest = standoff.standoff_3d(index, pose, cfg.camera.mount_x_m)
+    s3 = standoff.standoff_3d(index, pose, cfg.camera.mount_x_m)
     follow = metrics.following_mask(log)
     off = np.asarray(log.offset_m, dtype=float)
     doc = _stats_3d(s3[follow])
@@ -255,9 +255,7 @@ def _standoff(log: MissionLog, mesh: trimesh.Trimesh, cfg: ReportConfig, band_m:
     size = _hull_size(log)
     if size is None:
         return s3, None, doc, {"reason": "the log records no vehicle size"}
-    c3 = standoff.hull_clearance_3d(
-        index, pose, size, nearest if cfg.camera.mount_x_m == 0.0 else None
-    )
+    c3 = standoff.hull_clearance_3d(index, pose, size)
     cdoc = _stats_3d(c3)
     cdoc.update(
         definition="3D distance from the hull box to the true world, every sample",

@@ -639,5 +639,7 @@ def save_figure(fig: Figure, path: Path, fmt: str, dpi: int) -> None:
 def figure_bytes(fig: Figure, fmt: str, dpi: int) -> bytes:
     """``fig`` encoded as ``fmt``."""
     buf = io.BytesIO()
-    fig.savefig(buf, format=fmt, dpi=dpi)
+    # zlib level 1: PNG figures ~15 % larger, encoded ~3× faster than the default 6
+    kw = {"pil_kwargs": {"compress_level": 1}} if fmt == "png" else {}
+    fig.savefig(buf, format=fmt, dpi=dpi, **kw)
     return buf.getvalue()

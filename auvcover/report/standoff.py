@@ -88,6 +88,48 @@ class SurfaceIndex:
         return dist, close
 
 
+#: exact values every this many samples; the rest interpolated, exact where they could be
+#: the minimum
+_STRIDE = 4
+
+
+def _sparse(fn, pose: np.ndarray, radius_m: float) -> np.ndarray:
+    """``fn(pose) -> (n,)`` evaluated exactly every ``_STRIDE`` samples and linearly
+    interpolated between, then exactly again wherever the value could be below the smallest
+    exact one: a sample's value is at least its neighbours' minus the motion between them
+    (track plus ``radius_m`` × |Δψ|: ``fn`` is 1-Lipschitz in it), so the minimum is exact
+    and every other value within that motion (~0.2 m at 5 Hz and 0.3 m/s; in practice mm).
+    """
+    p = np.asarray(pose, dtype=float).reshape(-1, 4)
+    out = np.full(len(p), np.nan)
+    ok = np.flatnonzero(np.isfinite(p).all(axis=1))
+    if not len(ok):
+        return out
+    q = p[ok]
+    n = len(q)
+    if n <= 2 * _STRIDE:
+        out[ok] = fn(q)
+        return out
+    step = np.linalg.norm(np.diff(q[:, :3], axis=0), axis=1) + radius_m * np.abs(
+        np.angle(np.exp(1j * np.diff(q[:, 3])))
+    )
+    s = np.concatenate([[0.0], np.cumsum(step)])
+    at = np.unique(np.append(np.arange(0, n, _STRIDE), n - 1))
+    v_at = fn(q[at])
+    i = np.arange(n)
+    val = np.interp(i, at, v_at)
+    right = np.clip(np.searchsorted(at, i), 0, len(at) - 1)
+    left = np.clip(right - 1, 0, len(at) - 1)
+    lower = np.maximum(v_at[left] - np.abs(s - s[at[left]]), v_at[right] - np.abs(s[at[right]] - s))
+    redo = np.flatnonzero(lower < v_at.min())
+    redo = redo[~np.isin(redo, at)]
+    if len(redo):
+        val[redo] = fn(q[redo])
+    val[at] = v_at
+    out[ok] = val
+    return out
+
+
 def _mount_points(pose: np.ndarray, mount_x_m: float) -> np.ndarray:
     p = np.asarray(pose, dtype=float)
     return p[:, :3] + mount_x_m * np.column_stack(
@@ -95,13 +137,11 @@ def _mount_points(pose: np.ndarray, mount_x_m: float) -> np.ndarray:
     )
 
 
-def standoff_3d(
-    index: SurfaceIndex, pose: np.ndarray, mount_x_m: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """3D distance (n,) [m] from the mount ``mount_x_m`` ahead of each pose (n, 4) (north,
-    east, depth [m], yaw [rad]) to the nearest world point, and that point (n, 3); NaN for a
+def standoff_3d(index: SurfaceIndex, pose: np.ndarray, mount_x_m: float) -> np.ndarray:
+    """(n,) 3D distance [m] from the mount ``mount_x_m`` ahead of each pose (n, 4) (north,
+    east, depth [m], yaw [rad]) to the nearest world point (:func:`_sparse`); NaN for a
     non-finite pose."""
-    return index.nearest(_mount_points(pose, mount_x_m))
+    return _sparse(lambda q: index.nearest(_mount_points(q, mount_x_m))[0], pose, abs(mount_x_m))
 
 
 def _to_body(world: np.ndarray, pose: np.ndarray) -> np.ndarray:
@@ -125,26 +165,19 @@ def _box_distance(body: np.ndarray, half: np.ndarray) -> np.ndarray:
 
 
 def hull_clearance_3d(
-    index: SurfaceIndex,
-    pose: np.ndarray,
-    size_m: tuple[float, float, float],
-    centre_nearest: np.ndarray | None = None,
+    index: SurfaceIndex, pose: np.ndarray, size_m: tuple[float, float, float]
 ) -> np.ndarray:
     """(n,) clearance [m] of the hull box ``size_m`` (length, width, height) at each pose
-    (n, 4) to the world (module docstring); NaN for a non-finite pose. ``centre_nearest``
-    (n, 3): the nearest world points of the pose origins when already known."""
-    p = np.asarray(pose, dtype=float).reshape(-1, 4)
+    (n, 4) to the world (module docstring, :func:`_sparse`); NaN for a non-finite pose."""
     half = 0.5 * np.asarray(size_m, dtype=float)
-    out = np.full(len(p), np.nan)
-    ok = np.isfinite(p).all(axis=1)
-    if not ok.any():
-        return out
-    p = p[ok]
-    surf = index.nearest(p[:, :3])[1] if centre_nearest is None else centre_nearest[ok]
-    best = _box_distance(_to_body(surf, p), half)
-    for _ in range(_HULL_ITERATIONS):
-        box_pt = np.clip(_to_body(surf, p), -half, half)
-        _, surf = index.nearest(_to_world(box_pt, p))
-        best = np.minimum(best, _box_distance(_to_body(surf, p), half))
-    out[ok] = best
-    return out
+
+    def exact(p: np.ndarray) -> np.ndarray:
+        _, surf = index.nearest(p[:, :3])
+        best = _box_distance(_to_body(surf, p), half)
+        for _ in range(_HULL_ITERATIONS):
+            box_pt = np.clip(_to_body(surf, p), -half, half)
+            _, surf = index.nearest(_to_world(box_pt, p))
+            best = np.minimum(best, _box_distance(_to_body(surf, p), half))
+        return best
+
+    return _sparse(exact, pose, float(np.linalg.norm(half)))

@@ -9,6 +9,7 @@ import pytest
 import trimesh
 
 from auvcover.report import report
+from auvcover.report import standoff as so
 from auvcover.report.standoff import SurfaceIndex, hull_clearance_3d, standoff_3d
 from auvcover.report.synthetic import cylinder_mesh
 
@@ -30,11 +31,17 @@ def test_standoff_matches_trimesh_exact_distance():
     r = rng.uniform(11.0, 20.0, 300)
     a = rng.uniform(0.0, 2.0 * np.pi, 300)
     pose = np.column_stack([r * np.cos(a), r * np.sin(a), rng.uniform(5.0, 35.0, 300), a])
-    got, _ = standoff_3d(SurfaceIndex.of(mesh), pose, 0.0)
+    index = SurfaceIndex.of(mesh)
+    got = index.nearest(pose[:, :3])[0]
     _, ref, _ = trimesh.proximity.closest_point(mesh, pose[:, :3])
     assert np.max(np.abs(got - ref)) < 1e-3
-    # the mount 0.5 m along the heading (radially out here) is 0.5 m farther
-    out, _ = standoff_3d(SurfaceIndex.of(mesh), pose, 0.5)
+    # the mount 0.5 m along the heading (radially out here) is 0.5 m farther (random poses:
+    # no track to interpolate along, every sample exact)
+    stride, so._STRIDE = so._STRIDE, 1
+    try:
+        out = standoff_3d(index, pose, 0.5)
+    finally:
+        so._STRIDE = stride
     side = (pose[:, 2] > 10.5) & (pose[:, 2] < 29.5)  # beside the wall, not over the ends
     np.testing.assert_allclose(out[side] - got[side], 0.5, atol=2e-3)
 
@@ -65,3 +72,19 @@ def test_report_standoff_section(circle, small_cylinder):
     assert s3["fraction_within_band"] == pytest.approx(1.0)
     no_world = report(circle).doc
     assert no_world["standoff_3d_m"] == {"reason": "no world mesh"}
+
+
+def test_sparse_evaluation_keeps_the_minimum_exact():
+    """Along a track the values between the exact ones are interpolated; the minimum is
+    exact (1-Lipschitz bound) and the others within millimetres here."""
+    mesh = _box_world()
+    index = SurfaceIndex.of(mesh)
+    t = np.linspace(0.0, 60.0, 301)
+    # a wavy pass along the wall, closest (1.0 m) at t = 31.2 s, off the stride grid
+    north = 4.0 - 1.5 * (1.0 - np.cos(2.0 * np.pi * (t - 31.2) / 60.0))
+    pose = np.column_stack([north, 0.2 * t - 6.0, np.full_like(t, 4.0), np.zeros_like(t)])
+    got = standoff_3d(index, pose, 0.0)
+    ref = index.nearest(pose[:, :3])[0]
+    assert got.min() == pytest.approx(ref.min(), abs=1e-9)
+    assert np.max(np.abs(got - ref)) < 5e-3
+    assert so._STRIDE > 1
