@@ -44,15 +44,27 @@ def decimate(mesh: trimesh.Trimesh, max_faces: int) -> trimesh.Trimesh:
     extent = float(np.max(mesh.extents)) or 1.0
     cell = extent * np.sqrt(2.0 / max(max_faces, 1)) / 2.0
     for _ in range(20):
-        key = np.floor(mesh.vertices / cell).astype(np.int64)
-        uniq, inv = np.unique(key, axis=0, return_inverse=True)
+        g = np.floor((mesh.vertices - mesh.bounds[0]) / cell).astype(np.int64)
+        dims = g.max(axis=0) + 1
+        key = (g[:, 0] * dims[1] + g[:, 1]) * dims[2] + g[:, 2]  # one integer per cell
+        uniq, inv = np.unique(key, return_inverse=True)
         inv = inv.reshape(-1)
-        sums = np.zeros((len(uniq), 3))
-        np.add.at(sums, inv, mesh.vertices)
-        verts = sums / np.bincount(inv, minlength=len(uniq))[:, None]
+        count = np.bincount(inv, minlength=len(uniq))[:, None]
+        verts = (
+            np.column_stack(
+                [
+                    np.bincount(inv, weights=mesh.vertices[:, a], minlength=len(uniq))
+                    for a in range(3)
+                ]
+            )
+            / count
+        )
         f = inv[mesh.faces]
         ok = (f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 0] != f[:, 2])
-        f = np.unique(np.sort(f[ok], axis=1), axis=0) if ok.any() else f[ok]
+        f = np.sort(f[ok], axis=1)
+        n = np.int64(len(uniq))
+        _, first = np.unique((f[:, 0] * n + f[:, 1]) * n + f[:, 2], return_index=True)
+        f = f[np.sort(first)]
         if len(f) <= max_faces:
             # np.sort above lost the winding, irrelevant for a shaded view
             return trimesh.Trimesh(verts, f, process=False)

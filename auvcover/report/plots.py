@@ -147,6 +147,29 @@ def _shade_behaviours(ax, t: np.ndarray, behaviour: np.ndarray, legend: bool) ->
         )
 
 
+def _envelope(t: np.ndarray, y: np.ndarray, bins: int = 3000) -> tuple[np.ndarray, np.ndarray]:
+    """The series to draw: all of it up to 2 × ``bins`` samples; beyond, each of ``bins``
+    runs of samples keeps its lowest and highest finite value, in time order (peaks and
+    dips stay, a near miss is not smoothed away), and a gap where it is all NaN."""
+    n = t.size
+    if n <= 2 * bins:
+        return t, y
+    k = -(-n // bins)
+    pad = np.full(bins * k, np.nan)
+    pad[:n] = y
+    rows = pad.reshape(bins, k)
+    fin = np.isfinite(rows)
+    start = np.arange(bins) * k
+    lo = start + np.argmin(np.where(fin, rows, np.inf), axis=1)
+    hi = start + np.argmax(np.where(fin, rows, -np.inf), axis=1)
+    any_fin = fin.any(axis=1)
+    lo = np.where(any_fin, lo, start)  # an all-NaN run keeps one NaN: a gap in the line
+    hi = np.where(any_fin, hi, start)
+    idx = np.unique(np.concatenate([lo, hi]))
+    idx = idx[idx < n]
+    return t[idx], y[idx]
+
+
 def plot_distance_slope(
     log: MissionLog,
     cfg: FigureConfig,
@@ -183,7 +206,7 @@ def plot_distance_slope(
     if clearance_3d_m is not None:
         series.append((np.asarray(clearance_3d_m, dtype=float), "#9467bd", "3D hull clearance"))
     for y, colour, label in series:
-        ax1.plot(t, y, color=colour, lw=0.8, alpha=0.9, label=label)
+        ax1.plot(*_envelope(t, y), color=colour, lw=0.8, alpha=0.9, label=label)
     ax1.set_ylabel("distance [m]")
     finite = np.concatenate(
         [np.asarray(a, dtype=float)[np.isfinite(a)] for a in (log.true_distance_m, off)]
@@ -217,7 +240,9 @@ def plot_distance_slope(
         loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, ncol=1 + (n_entries - 1) // 14
     )
     ax1.grid(alpha=0.3)
-    ax2.plot(t, np.degrees(np.asarray(log.slope_rad, dtype=float)), color="#55a868", lw=0.8)
+    ax2.plot(
+        *_envelope(t, np.degrees(np.asarray(log.slope_rad, dtype=float))), color="#55a868", lw=0.8
+    )
     ax2.axhline(0.0, color="k", lw=0.8)
     ax2.set_ylabel("slope atan(a) [deg]")
     ax2.set_xlabel("time [s]")
