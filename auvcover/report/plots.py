@@ -492,6 +492,8 @@ def plot_3d(log: MissionLog, mesh, coverage, cfg: FigureConfig) -> Figure:
     ax.plot(tp[:, 1], tp[:, 0], -tp[:, 2], color="#c44e52", lw=1.0, label="true trajectory")
     allp = allp[np.isfinite(allp).all(axis=1)]
     lo, hi = allp.min(axis=0), allp.max(axis=0)
+    flat = hi - lo < 1.0  # a level track and no faces: give each axis some extent
+    lo, hi = np.where(flat, lo - 0.5, lo), np.where(flat, hi + 0.5, hi)
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_zlim(lo[2], hi[2])

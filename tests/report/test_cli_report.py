@@ -181,3 +181,48 @@ def test_distance_plot_leaves_out_a_long_dive():
     short = circle_log(laps=1.1, rng=np.random.default_rng(1), transit_s=20.0, **kw)
     fig = plot_distance_slope(short, FigureConfig())
     assert fig.axes[0].get_xlim()[0] <= 0.0 and "from t" not in fig.get_suptitle()
+
+
+def test_log_without_world_mesh_gets_every_other_figure(circle, tmp_path):
+    """No mesh in the log and no world named: the world-free figures are written, the page
+    and the terminal say which are missing and why, and the verdict still stands."""
+    from auvcover.report.synthetic import write_log
+
+    log_path = tmp_path / "bare.mcap"
+    write_log(circle, log_path)
+    out = tmp_path / "rep"
+    res = _run(log_path, "-o", out)
+    assert res.exit_code == 0, res.output
+    written = sorted(p.stem for p in out.glob("*.png"))
+    assert written == ["distance_slope", "error_histograms", "top_view", "view_3d"]
+    doc = json.loads((out / "report.json").read_text())
+    assert set(doc["missing_figures"]) == {"plan", "coverage_map", "view_3d_interactive"}
+    why = doc["standoff_3d_m"]["reason"]
+    assert why.startswith("cannot load synthetic:cylinder") and why.endswith("use --world")
+    assert set(doc["missing_figures"].values()) == {why}
+    assert "figure plan not drawn: cannot load synthetic:cylinder" in " ".join(res.output.split())
+    page = (out / "report.html").read_text(encoding="utf-8")
+    assert "figure coverage_map not drawn" in page and "Interactive 3D view" not in page
+    assert "<script" not in page  # no 3D view: no plotly.js either
+    assert "Verdict: " in page
+
+
+def test_verdict_block_shows_each_gate(circle_mcap, tmp_path):
+    out = tmp_path / "rep"
+    res = _run(
+        circle_mcap,
+        "-o",
+        out,
+        "-q",
+        "--fail-if",
+        "true_distance_error_m.max>10",
+        "--fail-if",
+        "coverage.fraction<1.01",
+    )
+    assert res.exit_code == 1
+    doc = json.loads((out / "report.json").read_text())
+    gates = doc["verdict"]["gates"]
+    assert [g["failed"] for g in gates] == [False, True] and doc["verdict"]["passed"] is False
+    page = (out / "report.html").read_text(encoding="utf-8")
+    assert "<td>coverage.fraction&lt;1.01</td>" in page and "<td>FAIL</td>" in page
+    assert ">FAIL</span></h2>" in page
