@@ -123,7 +123,8 @@ def runs(labels: np.ndarray) -> list[tuple[Any, int, int]]:
 
 def following_mask(log: MissionLog) -> np.ndarray:
     """(n,) bool: executor state ``follow`` and a δ in force."""
-    state = np.asarray(log.state).astype(str)
+    # elementwise == on the object array: no str conversion of every sample (14 calls)
+    state = np.asarray(log.state)
     return (state == "follow") & np.isfinite(np.asarray(log.offset_m, dtype=float))
 
 

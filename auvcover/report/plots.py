@@ -288,7 +288,7 @@ def depth_raster(
 def _view_box(log: MissionLog, mesh) -> np.ndarray:
     pts = [np.asarray(log.true_pose, dtype=float)[:, :2]]
     if log.plan is not None:
-        pts += [lp.path for lp in log.plan.loops]
+        pts += [lp.path for lp in log.plan.loops] + [lp.contour for lp in log.plan.loops]
     p = np.vstack(pts)
     p = p[np.isfinite(p).all(axis=1)]
     lo, hi = p.min(axis=0), p.max(axis=0)

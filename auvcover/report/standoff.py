@@ -53,13 +53,18 @@ class SurfaceIndex:
 
     @classmethod
     def of(cls, mesh: trimesh.Trimesh) -> SurfaceIndex:
-        v, f = trimesh.remesh.subdivide_to_size(
-            np.asarray(mesh.vertices, dtype=float),
-            np.asarray(mesh.faces),
-            max_edge=_MAX_EDGE_M,
-            max_iter=12,
-        )
-        tri = np.asarray(v, dtype=float)[np.asarray(f)]
+        tri = np.asarray(mesh.triangles, dtype=float)
+        edge = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).max(axis=1)
+        long = edge > _MAX_EDGE_M
+        if long.any():
+            # a triangle soup is all a nearest-point query needs: split only the long ones
+            v, f = trimesh.remesh.subdivide_to_size(
+                tri[long].reshape(-1, 3),
+                np.arange(3 * int(long.sum())).reshape(-1, 3),
+                max_edge=_MAX_EDGE_M,
+                max_iter=12,
+            )
+            tri = np.concatenate([tri[~long], np.asarray(v, dtype=float)[np.asarray(f)]])
         return cls(triangles=tri, tree=cKDTree(tri.mean(axis=1)))
 
     def nearest(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
