@@ -235,3 +235,14 @@ def test_targets_within_reach_outside_the_paths_box():
     assert set(reach) == set(in_band)
     near = target_faces(tube, band, None, np.radians(20.0), reach_region([path], 4.0))
     assert len(near) == 0  # the wall is 5 m from the loop
+
+
+def test_no_target_surface_says_why(circle):
+    """A world with nothing in the planned band: no coverage figure, and the reason."""
+    deep = cylinder_mesh(10.0, 30.0, 40.0, 64, 20)  # 30–40 m, the band is 17.1–22.9 m
+    doc = report(circle, world_mesh=deep).doc
+    assert doc["coverage"]["reason"].startswith(
+        "the true world has no face in the band 17.1–22.9 m"
+    )
+    assert doc["coverage_fraction"] is None
+    assert doc["missing_figures"]["coverage_map"] == doc["coverage"]["reason"]
