@@ -122,15 +122,29 @@ def _survey_depth(
     return float(depth), how
 
 
-def _split_large_faces(mesh: trimesh.Trimesh, max_edge_m: float) -> trimesh.Trimesh:
-    """``mesh`` itself, or a copy with every edge ≤ ``max_edge_m`` [m] when it has longer
-    ones: coverage is tested per face centroid, so faces must be small against the band."""
-    if float(mesh.edges_unique_length.max(initial=0.0)) <= max_edge_m:
+def _split_large_faces(
+    mesh: trimesh.Trimesh, max_edge_m: float, band: tuple[float, float]
+) -> trimesh.Trimesh:
+    """``mesh`` itself, or a copy whose faces reaching into the depth ``band`` [m] have every
+    edge ≤ ``max_edge_m`` [m]: coverage is tested per face centroid, so faces must be small
+    against the band (a pool's walls are a few big triangles). Only those faces are split
+    (the copy is a triangle soup there), so a large grid world stays its size."""
+    tri = mesh.triangles
+    z = tri[:, :, 2]
+    edge = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).max(axis=1)
+    split = (edge > max_edge_m) & (z.max(axis=1) >= band[0]) & (z.min(axis=1) <= band[1])
+    if not split.any():
         return mesh
     v, f = trimesh.remesh.subdivide_to_size(
-        mesh.vertices, mesh.faces, max_edge=max_edge_m, max_iter=16
+        tri[split].reshape(-1, 3),
+        np.arange(3 * int(split.sum())).reshape(-1, 3),
+        max_edge=max_edge_m,
+        max_iter=16,
     )
-    return trimesh.Trimesh(v, f, process=False)
+    keep = np.asarray(mesh.faces)[~split]
+    verts = np.vstack([mesh.vertices, v])
+    faces = np.vstack([keep, np.asarray(f) + len(mesh.vertices)])
+    return trimesh.Trimesh(verts, faces, process=False)
 
 
 def _coverage(log: MissionLog, mesh: trimesh.Trimesh, cfg: ReportConfig):
@@ -147,7 +161,7 @@ def _coverage(log: MissionLog, mesh: trimesh.Trimesh, cfg: ReportConfig):
     if band is None or area is None:
         return None, None, {"reason": "the log has no plan: no target band or area"}
     reach = cfg.coverage.reach_m if cfg.coverage.reach_m is not None else omega + camera.range_m
-    mesh = _split_large_faces(mesh, cfg.coverage.max_face_edge_m or 0.5 * (band[1] - band[0]))
+    mesh = _split_large_faces(mesh, cfg.coverage.max_face_edge_m or 0.5 * (band[1] - band[0]), band)
     band_faces = _target_band_faces(log, mesh, band, reach)
     slope = cov.face_slope_deg(mesh, band_faces)
     steep = slope > cfg.coverage.min_slope_deg

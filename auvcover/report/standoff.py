@@ -13,10 +13,11 @@ hull clearance (3D)
 
 Nearest points are exact point–triangle distances (``trimesh.triangles.closest_point``) to the
 ``_CANDIDATES`` triangles whose centroids are nearest (one scipy ``cKDTree`` query for all
-samples) of the world subdivided to edges ≤ ``_MAX_EDGE_M``: a triangle containing the true
-foot point has its centroid within 0.6 m of it, so a missed foot point is off tangentially
-and the error is second order (≤ 0.6² / 2d; measured ≤ 1 mm against trimesh's exact rtree
-query on the seamount, tests/report/test_standoff.py). The hull clearance alternates
+samples) of the world subdivided to edges ≤ ``_MAX_EDGE_M`` (or twice the median edge of
+a coarser mesh): a triangle containing the true foot point has its centroid within 0.6 m
+of it, so a missed foot point is off tangentially and the error is second order
+(≤ 0.6² / 2d; measured ≤ 1 mm against trimesh's exact rtree query on the seamount and the
+pool, tests/report/test_standoff.py). The hull clearance alternates
 projections between the box and the surface (box point nearest the surface point, surface
 point nearest that box point, ``_HULL_ITERATIONS`` times): exact for a plane and for a wall
 parallel to a hull face, a distance to a real surface point (an upper bound) otherwise.
@@ -34,6 +35,8 @@ __all__ = ["SurfaceIndex", "standoff_3d", "hull_clearance_3d"]
 
 #: faces are split until no edge is longer [m] (bounds the centroid-to-foot-point offset)
 _MAX_EDGE_M = 1.0
+#: the 1 m split is skipped beyond this many triangles
+_MAX_TRIANGLES = 2_000_000
 #: nearest centroids whose triangles are tested exactly
 _CANDIDATES = 6
 #: box ↔ surface projection rounds of the hull clearance
@@ -55,13 +58,19 @@ class SurfaceIndex:
     def of(cls, mesh: trimesh.Trimesh) -> SurfaceIndex:
         tri = np.asarray(mesh.triangles, dtype=float)
         edge = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).max(axis=1)
-        long = edge > _MAX_EDGE_M
+        # split to 1 m unless that makes more than _MAX_TRIANGLES (a coarse grid world,
+        # Medes' 10 m cells: ×100): then to twice the median edge, which the candidates
+        # still cover on a regular grid
+        limit = _MAX_EDGE_M
+        if float(np.sum(np.ceil(edge / _MAX_EDGE_M) ** 2)) > _MAX_TRIANGLES:
+            limit = max(_MAX_EDGE_M, 2.0 * float(np.median(edge)))
+        long = edge > limit
         if long.any():
             # a triangle soup is all a nearest-point query needs: split only the long ones
             v, f = trimesh.remesh.subdivide_to_size(
                 tri[long].reshape(-1, 3),
                 np.arange(3 * int(long.sum())).reshape(-1, 3),
-                max_edge=_MAX_EDGE_M,
+                max_edge=limit,
                 max_iter=12,
             )
             tri = np.concatenate([tri[~long], np.asarray(v, dtype=float)[np.asarray(f)]])
