@@ -118,8 +118,13 @@ def _event_marks(ax, events: list[dict], *, top_view: bool = False) -> None:
             ax.axvline(ev["t_s"], color=colour, lw=0.9, ls="--", alpha=0.8, label=lab)
 
 
-def _new(figsize: tuple[float, float]) -> Figure:
-    fig = Figure(figsize=figsize, layout="constrained")
+def _new(figsize: tuple[float, float], margins: dict[str, float] | None = None) -> Figure:
+    """A figure on the Agg canvas: fixed ``margins`` (``subplots_adjust`` fractions) when
+    given, else matplotlib's constrained layout. The report's own figures have fixed
+    margins: constrained layout draws each figure twice, a third of a one-hour report."""
+    fig = Figure(figsize=figsize, layout=None if margins else "constrained")
+    if margins:
+        fig.subplots_adjust(**margins)
     FigureCanvasAgg(fig)
     return fig
 
@@ -182,7 +187,7 @@ def plot_distance_slope(
     samples above the distance axis as ▲ at its top."""
     t = np.asarray(log.t, dtype=float)
     beh = np.asarray(log.behaviour).astype(str)
-    fig = _new((13, 6.5))
+    fig = _new((13, 6.5), {"left": 0.06, "right": 0.8, "top": 0.93, "bottom": 0.08, "hspace": 0.12})
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     off = np.asarray(log.offset_m, dtype=float)
     _shade_behaviours(ax1, t, beh, legend=True)
@@ -235,10 +240,9 @@ def plot_distance_slope(
             )
     if events:
         _event_marks(ax1, events)
-    n_entries = len(ax1.get_legend_handles_labels()[1])
-    ax1.legend(
-        loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, ncol=1 + (n_entries - 1) // 14
-    )
+    ncol = 1 + (len(ax1.get_legend_handles_labels()[1]) - 1) // 20
+    ax1.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, ncol=ncol)
+    fig.subplots_adjust(right=0.8 if ncol == 1 else 0.66)
     ax1.grid(alpha=0.3)
     ax2.plot(
         *_envelope(t, np.degrees(np.asarray(log.slope_rad, dtype=float))), color="#55a868", lw=0.8
@@ -308,7 +312,7 @@ def plot_top_view(
     ``raster`` is a precomputed :func:`depth_raster` over :func:`_view_box`."""
     from matplotlib.patches import Patch
 
-    fig = _new((8.5, 7))
+    fig = _new((8.5, 7.5), {"left": 0.1, "right": 0.97, "top": 0.95, "bottom": 0.2})
     ax = fig.subplots()
     extra: list = []  # legend patches of the land and no-data areas
     if mesh is not None:
@@ -453,7 +457,7 @@ def _subsample(n: int, k: int) -> np.ndarray:
 def plot_3d(log: MissionLog, mesh, coverage, cfg: FigureConfig) -> Figure:
     """Target faces (centroids; imaged: coloured by best incidence, not imaged: grey), the
     planned loops and the true track (``mesh`` is unused: the target faces carry the shape)."""
-    fig = _new((9, 7))
+    fig = _new((9, 7), {"left": 0.0, "right": 0.95, "top": 0.95, "bottom": 0.03})
     ax = fig.add_subplot(projection="3d")
     tp = np.asarray(log.true_pose, dtype=float)
     allp = [np.column_stack([tp[:, 1], tp[:, 0], -tp[:, 2]])]
@@ -527,7 +531,7 @@ def plot_error_histograms(log: MissionLog, cfg: FigureConfig) -> Figure:
         "true distance error (horizontal, at the vehicle's depth)",
         "estimated slope",
     )
-    fig = _new((12, 3.8))
+    fig = _new((12, 3.8), {"left": 0.06, "right": 0.99, "top": 0.9, "bottom": 0.15, "wspace": 0.28})
     for ax, title, (label, x, colour) in zip(fig.subplots(1, 3), titles, series, strict=True):
         ax.set_title(title, fontsize=9)
         x = x[np.isfinite(x)]
@@ -576,7 +580,9 @@ def plot_coverage_map(rep: Report, cfg: FigureConfig) -> Figure:
     """Target surface unrolled as (azimuth about the area centre, depth): cells mostly
     imaged are coloured by their mean best incidence, the rest grey; profile following
     (left) against the overhead survey (right)."""
-    fig = _new((12, 4.8))
+    fig = _new(
+        (12, 4.8), {"left": 0.06, "right": 0.98, "top": 0.92, "bottom": 0.12, "wspace": 0.06}
+    )
     axes = fig.subplots(1, 2, sharey=True)
     summary = rep.coverage.summary
     centre = np.asarray(summary["area_ne_m"], dtype=float).mean(axis=0)
