@@ -703,9 +703,9 @@ def report_cmd(
         )
     check_report_dir(output)
     rep, source, recovery = build_log_report(log, world=world, recover=recover)
-    doc = _clean(rep.to_dict())
-    results = evaluate_gates(doc, fail_if)  # a gate that cannot be evaluated: nothing written
-    paths = write_report(rep, output, fmt)
+    results = evaluate_gates(_clean(rep.to_dict()), fail_if)  # unevaluable: nothing written
+    paths = write_report(rep, output, fmt, gates=fail_if)
+    doc = _clean(rep.to_dict())  # with the verdict
     if recovery is not None:
         console.print(Text(f"recovered: {recovery.describe()}"), highlight=False)
     if json_out:

@@ -126,15 +126,37 @@ def report_json(rep: Report) -> str:
 
 
 def write_report(
-    rep: Report, out_dir: str | Path, fmt: str = "png", *, figures: bool = True
+    rep: Report,
+    out_dir: str | Path,
+    fmt: str = "png",
+    *,
+    figures: bool = True,
+    gates: list[str] | tuple[str, ...] = (),
 ) -> dict[str, Path]:
     """Write every output of ``rep`` into ``out_dir`` together (a temporary folder beside it,
     then swapped in: see the module docstring); the parent must exist.
+
+    ``gates`` are ``--fail-if`` expressions: their results go into ``verdict`` of the
+    document and the page's verdict block (:func:`~auvcover.report.gates.evaluate_gates`).
 
     Returns
     -------
     name → path: ``json``, ``html`` and one entry per figure.
     """
+    from .gates import evaluate_gates
+
+    results = evaluate_gates(_clean(rep.to_dict()), list(gates))
+    rep.doc["verdict"] = {
+        "gates": [{"expr": r.gate.expr, "value": r.value, "failed": r.failed} for r in results],
+        "passed": not any(r.failed for r in results),
+    }
+    from .gates import evaluate_gates
+
+    results = evaluate_gates(_clean(rep.to_dict()), list(gates))
+    rep.doc["verdict"] = {
+        "gates": [{"expr": r.gate.expr, "value": r.value, "failed": r.failed} for r in results],
+        "passed": not any(r.failed for r in results),
+    }
     if fmt not in FORMATS:
         raise ReportError(
             f"unknown figure format {fmt!r}",
@@ -184,9 +206,15 @@ def _write_files(rep: Report, folder: Path, fmt: str, figures: bool) -> dict[str
                 else ("png", plots.figure_bytes(fig, "png", dpi))
             )
             captions[name] = plots.FIGURES.get(name, name)
-    (folder / "report.html").write_text(
-        render_html(_clean(rep.to_dict()), images, captions), encoding="utf-8"
-    )
+    view = plotly_js = None
+    if figures:
+        from .interactive import plotly_js as _plotly_js
+        from .interactive import view_3d_div
+
+        view = view_3d_div(rep)
+        plotly_js = _plotly_js() if view is not None else None
+    page = render_html(_clean(rep.to_dict()), images, captions, view, plotly_js)
+    (folder / "report.html").write_text(page, encoding="utf-8")
     names["html"] = "report.html"
     return names
 
@@ -216,8 +244,9 @@ def build_log_report(
     mesh, source = world_mesh_for_log(log, log_path, world, recover=recover)
     rep = report(log, world_mesh=mesh, config=config)
     if mesh is None:
-        rep.doc["coverage"] = {"reason": source}
-        rep.doc["overhead_survey"] = {"reason": source}
+        for key in ("coverage", "overhead_survey", "standoff_3d_m", "clearance_3d_m"):
+            rep.doc[key] = {"reason": source}
+        rep.doc["missing_figures"] = {k: source for k in rep.doc.get("missing_figures", {})}
     rep.doc["mission"]["world_mesh"] = source
     return rep, source, recovery
 
@@ -229,6 +258,7 @@ def report_log_file(
     *,
     world: str | None = None,
     config: Any = None,
+    gates: list[str] | tuple[str, ...] = (),
 ) -> tuple[Report, dict[str, Path], str]:
     """Read ``log_path``, find its true world, compute the report and write it to ``out_dir``
     (:func:`build_log_report`, then :func:`write_report`).
@@ -244,5 +274,5 @@ def report_log_file(
         )
     check_report_dir(out_dir)
     rep, source, _ = build_log_report(log_path, world=world, config=config)
-    paths = write_report(rep, out_dir, fmt)
+    paths = write_report(rep, out_dir, fmt, gates=gates)
     return rep, paths, source

@@ -22,6 +22,7 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.ticker import NullLocator  # noqa: E402
 
 from ..recording.types import MissionLog  # noqa: E402
 from .config import FigureConfig  # noqa: E402
@@ -37,6 +38,7 @@ __all__ = [
     "plot_top_view",
     "plot_side_view",
     "plot_3d",
+    "plot_plan_on_raster",
     "plot_error_histograms",
     "plot_coverage_map",
     "coverage_grid",
@@ -48,11 +50,12 @@ __all__ = [
 
 #: figure name → caption, in report order
 FIGURES: dict[str, str] = {
-    "distance_slope": "Distance to the profile and slope against time; δ band and behaviours shaded (paper Figs. 18, 21, 22).",
-    "top_view": "Top view: true and estimated trajectories over the true bathymetry, planned loops (paper Fig. 17).",
+    "plan": "The plan: offset paths by level over the true world's depth, start points, transits, and the levels with the band each images (paper Fig. 11).",
+    "distance_slope": "Distance to the profile (the paper's, horizontal at the vehicle's depth), the 3D standoff from the camera mount and the 3D hull clearance, and the slope against time; δ band and behaviours shaded, events marked, peaks beyond the axis marked ▲ (paper Figs. 18, 21, 22).",
+    "top_view": "Top view: true and estimated trajectories over the true bathymetry, planned loops, events (paper Fig. 17).",
     "side_view": "Transects: the true structure cut by the transect's vertical plane, with the true track coloured by behaviour and the navigation estimate (paper Fig. 19).",
-    "view_3d": "3D view of the target surface (imaged faces coloured) and the true trajectory.",
-    "error_histograms": "Histograms of the estimated and true distance errors and of the slope.",
+    "view_3d": "3D view of the target surface (imaged faces coloured by best incidence) and the true trajectory.",
+    "error_histograms": "Histograms (log scale) of the estimated and true distance errors and of the slope while following.",
     "coverage_map": "Coverage of the target surface unrolled around the structure: profile following against the overhead survey (paper Fig. 1).",
 }
 
@@ -70,8 +73,58 @@ _BEHAVIOUR_COLOURS = (
 )
 
 
-def _new(figsize: tuple[float, float]) -> Figure:
-    fig = Figure(figsize=figsize, layout="constrained")
+#: timeline event kind → (colour, marker, legend label)
+_EVENT_STYLE = {
+    "collision": ("#d62728", "X", "collision"),
+    "near_miss": ("#ff7f0e", "v", "near miss"),
+    "safety": ("#9467bd", "P", "safety behaviour"),
+    "turn90": ("#17becf", "s", "90° turn"),
+    "turn180": ("#17becf", "D", "180° turn"),
+    "recovery_start": ("#8c564b", "o", "recovery"),
+    "recovery_resume": ("#8c564b", "o", "recovery"),
+    "recovery_end": ("#8c564b", ".", "recovery end"),
+    "ceiling_turn": ("#e377c2", "^", "ceiling turn"),
+    "profile_lost": ("#7f7f7f", "x", "profile lost"),
+    "loop_timeout": ("#000000", "*", "loop timeout"),
+    "approach_timeout": ("#000000", "*", "approach timeout"),
+    "way_back": ("#bcbd22", ">", "way back"),
+    "abort": ("#000000", "X", "abort"),
+}
+
+
+def _event_marks(ax, events: list[dict], *, top_view: bool = False) -> None:
+    """Timeline events: vertical lines against time, or markers at their true position."""
+    seen: set[str] = set()
+    for ev in events:
+        colour, marker, label = _EVENT_STYLE.get(ev["kind"], ("k", ".", ev["kind"]))
+        lab = None if label in seen else label
+        seen.add(label)
+        if top_view:
+            if "ne_d_m" in ev:
+                n, e, _ = ev["ne_d_m"]
+                ax.plot(
+                    e,
+                    n,
+                    marker,
+                    color=colour,
+                    mec="k",
+                    mew=0.5,
+                    ms=7,
+                    ls="none",
+                    label=lab,
+                    zorder=6,
+                )
+        else:
+            ax.axvline(ev["t_s"], color=colour, lw=0.9, ls="--", alpha=0.8, label=lab)
+
+
+def _new(figsize: tuple[float, float], margins: dict[str, float] | None = None) -> Figure:
+    """A figure on the Agg canvas: fixed ``margins`` (``subplots_adjust`` fractions) when
+    given, else matplotlib's constrained layout. The report's own figures have fixed
+    margins: constrained layout draws each figure twice, a third of a one-hour report."""
+    fig = Figure(figsize=figsize, layout=None if margins else "constrained")
+    if margins:
+        fig.subplots_adjust(**margins)
     FigureCanvasAgg(fig)
     return fig
 
@@ -99,11 +152,42 @@ def _shade_behaviours(ax, t: np.ndarray, behaviour: np.ndarray, legend: bool) ->
         )
 
 
-def plot_distance_slope(log: MissionLog, cfg: FigureConfig) -> Figure:
-    """Distance (true, estimated, δ ± band) and slope [deg] against time."""
+def _envelope(t: np.ndarray, y: np.ndarray, bins: int = 3000) -> tuple[np.ndarray, np.ndarray]:
+    """The series to draw: all of it up to 2 × ``bins`` samples; beyond, each of ``bins``
+    runs of samples keeps its lowest and highest finite value, in time order (peaks and
+    dips stay, a near miss is not smoothed away), and a gap where it is all NaN."""
+    n = t.size
+    if n <= 2 * bins:
+        return t, y
+    k = -(-n // bins)
+    pad = np.full(bins * k, np.nan)
+    pad[:n] = y
+    rows = pad.reshape(bins, k)
+    fin = np.isfinite(rows)
+    start = np.arange(bins) * k
+    lo = start + np.argmin(np.where(fin, rows, np.inf), axis=1)
+    hi = start + np.argmax(np.where(fin, rows, -np.inf), axis=1)
+    any_fin = fin.any(axis=1)
+    lo = np.where(any_fin, lo, start)  # an all-NaN run keeps one NaN: a gap in the line
+    hi = np.where(any_fin, hi, start)
+    idx = np.unique(np.concatenate([lo, hi]))
+    idx = idx[idx < n]
+    return t[idx], y[idx]
+
+
+def plot_distance_slope(
+    log: MissionLog,
+    cfg: FigureConfig,
+    standoff_3d_m: np.ndarray | None = None,
+    clearance_3d_m: np.ndarray | None = None,
+    events: list[dict] | None = None,
+) -> Figure:
+    """Distance (true horizontal, estimated, δ ± band; 3D standoff and hull clearance when
+    given, (n,) [m]) and slope [deg] against time; timeline ``events`` as vertical lines;
+    samples above the distance axis as ▲ at its top."""
     t = np.asarray(log.t, dtype=float)
     beh = np.asarray(log.behaviour).astype(str)
-    fig = _new((11, 6))
+    fig = _new((13, 6.5), {"left": 0.06, "right": 0.8, "top": 0.93, "bottom": 0.08, "hspace": 0.12})
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     off = np.asarray(log.offset_m, dtype=float)
     _shade_behaviours(ax1, t, beh, legend=True)
@@ -118,21 +202,51 @@ def plot_distance_slope(log: MissionLog, cfg: FigureConfig) -> Figure:
         label=f"δ ± {cfg.distance_band_m:g} m",
     )
     ax1.plot(t, off, color="k", lw=1.0, label="δ")
-    ax1.plot(t, log.true_distance_m, color="#c44e52", lw=0.8, label="true distance")
-    ax1.plot(
-        t, log.distance_estimate_m, color="#4c72b0", lw=0.8, alpha=0.8, label=r"estimated $\hat{d}$"
-    )
+    series = [
+        (np.asarray(log.true_distance_m, dtype=float), "#c44e52", "true distance (horizontal)"),
+        (np.asarray(log.distance_estimate_m, dtype=float), "#4c72b0", r"estimated $\hat{d}$"),
+    ]
+    if standoff_3d_m is not None:
+        series.append((np.asarray(standoff_3d_m, dtype=float), "#2ca02c", "3D standoff (camera)"))
+    if clearance_3d_m is not None:
+        series.append((np.asarray(clearance_3d_m, dtype=float), "#9467bd", "3D hull clearance"))
+    for y, colour, label in series:
+        ax1.plot(*_envelope(t, y), color=colour, lw=0.8, alpha=0.9, label=label)
     ax1.set_ylabel("distance [m]")
     finite = np.concatenate(
         [np.asarray(a, dtype=float)[np.isfinite(a)] for a in (log.true_distance_m, off)]
     )
     if finite.size:
-        ax1.set_ylim(
-            max(0.0, finite.min() - 1.0), np.percentile(finite, 99.5) + cfg.distance_band_m + 1.0
-        )
-    ax1.legend(loc="upper right", fontsize=7, ncol=4)
+        top = np.percentile(finite, 99.5) + cfg.distance_band_m + 1.0
+        low = min([0.0] + [float(np.nanmin(y)) for y, _, _ in series[2:] if np.isfinite(y).any()])
+        ax1.set_ylim(low, top)
+        over = np.zeros(t.size, dtype=bool)
+        with np.errstate(invalid="ignore"):
+            for y, _, _ in series:
+                over |= y > top
+        if over.any():
+            peak = max(
+                float(np.nanmax(np.where(over, y, np.nan))) for y, _, _ in series if (y > top).any()
+            )
+            starts = np.flatnonzero(over & ~np.concatenate([[False], over[:-1]]))
+            ax1.plot(
+                t[starts],
+                np.full(starts.size, 0.975),
+                "^",
+                color="k",
+                ms=5,
+                transform=ax1.get_xaxis_transform(),
+                label=f"beyond the axis (up to {peak:.1f} m)",
+            )
+    if events:
+        _event_marks(ax1, events)
+    ncol = 1 + (len(ax1.get_legend_handles_labels()[1]) - 1) // 20
+    ax1.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, ncol=ncol)
+    fig.subplots_adjust(right=0.8 if ncol == 1 else 0.66)
     ax1.grid(alpha=0.3)
-    ax2.plot(t, np.degrees(np.asarray(log.slope_rad, dtype=float)), color="#55a868", lw=0.8)
+    ax2.plot(
+        *_envelope(t, np.degrees(np.asarray(log.slope_rad, dtype=float))), color="#55a868", lw=0.8
+    )
     ax2.axhline(0.0, color="k", lw=0.8)
     ax2.set_ylabel("slope atan(a) [deg]")
     ax2.set_xlabel("time [s]")
@@ -178,7 +292,7 @@ def depth_raster(
 def _view_box(log: MissionLog, mesh) -> np.ndarray:
     pts = [np.asarray(log.true_pose, dtype=float)[:, :2]]
     if log.plan is not None:
-        pts += [lp.path for lp in log.plan.loops]
+        pts += [lp.path for lp in log.plan.loops] + [lp.contour for lp in log.plan.loops]
     p = np.vstack(pts)
     p = p[np.isfinite(p).all(axis=1)]
     lo, hi = p.min(axis=0), p.max(axis=0)
@@ -190,17 +304,43 @@ def _view_box(log: MissionLog, mesh) -> np.ndarray:
     return np.array([lo, hi])
 
 
-def plot_top_view(log: MissionLog, mesh, cfg: FigureConfig) -> Figure:
-    """Trajectory (true and navigation) over the true depth, with planned loops and starts."""
-    fig = _new((8, 7))
+def plot_top_view(
+    log: MissionLog, mesh, cfg: FigureConfig, events: list[dict] | None = None, raster=None
+) -> Figure:
+    """Trajectory (true and navigation) over the true depth, with planned loops and starts,
+    land (above the surface) and no-data areas in the legend, timeline ``events`` marked.
+    ``raster`` is a precomputed :func:`depth_raster` over :func:`_view_box`."""
+    from matplotlib.patches import Patch
+
+    fig = _new((8.5, 7.5), {"left": 0.1, "right": 0.97, "top": 0.95, "bottom": 0.2})
     ax = fig.subplots()
+    extra: list = []  # legend patches of the land and no-data areas
     if mesh is not None:
-        box = _view_box(log, mesh)
-        north, east, depth = depth_raster(mesh, box, cfg.raster_cells)
+        north, east, depth = (
+            raster
+            if raster is not None
+            else depth_raster(mesh, _view_box(log, mesh), cfg.raster_cells)
+        )
         if np.isfinite(depth).any():
+            ax.set_facecolor("0.85")
+            water = np.where(depth >= 0.0, depth, np.nan)
             im = ax.pcolormesh(
-                east, north, depth, cmap="viridis_r", shading="auto", rasterized=True
+                east, north, water, cmap="viridis_r", shading="auto", rasterized=True
             )
+            if (depth < 0.0).any():
+                ax.pcolormesh(
+                    east,
+                    north,
+                    np.where(depth < 0.0, 1.0, np.nan),
+                    cmap="Oranges",
+                    vmin=0.0,
+                    vmax=2.0,
+                    shading="auto",
+                    rasterized=True,
+                )
+                extra.append(Patch(facecolor=matplotlib.colormaps["Oranges"](0.5), label="land"))
+            if not np.isfinite(depth).all():
+                extra.append(Patch(facecolor="0.85", label="no data (no surface below)"))
             fig.colorbar(im, ax=ax, label="true depth [m]", shrink=0.8)
             ax.contour(
                 east,
@@ -227,10 +367,19 @@ def plot_top_view(log: MissionLog, mesh, cfg: FigureConfig) -> Figure:
     ep = np.asarray(log.est_pose, dtype=float)
     ax.plot(ep[:, 1], ep[:, 0], color="#4c72b0", lw=0.8, alpha=0.8, label="navigation")
     ax.plot(tp[:, 1], tp[:, 0], color="#c44e52", lw=1.0, label="true")
+    if events:
+        _event_marks(ax, events, top_view=True)
     ax.set_aspect("equal")
     ax.set_xlabel("east [m]")
     ax.set_ylabel("north [m]")
-    ax.legend(loc="upper right", fontsize=8, facecolor="0.8")
+    handles, _ = ax.get_legend_handles_labels()
+    ax.legend(
+        handles=handles + extra,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.1),
+        ncol=4,
+        fontsize=8,
+    )
     ax.set_title("top view")
     return fig
 
@@ -308,7 +457,7 @@ def _subsample(n: int, k: int) -> np.ndarray:
 def plot_3d(log: MissionLog, mesh, coverage, cfg: FigureConfig) -> Figure:
     """Target faces (centroids; imaged: coloured by best incidence, not imaged: grey), the
     planned loops and the true track (``mesh`` is unused: the target faces carry the shape)."""
-    fig = _new((9, 7))
+    fig = _new((9, 7), {"left": 0.0, "right": 0.95, "top": 0.95, "bottom": 0.03})
     ax = fig.add_subplot(projection="3d")
     tp = np.asarray(log.true_pose, dtype=float)
     allp = [np.column_stack([tp[:, 1], tp[:, 0], -tp[:, 2]])]
@@ -318,7 +467,7 @@ def plot_3d(log: MissionLog, mesh, coverage, cfg: FigureConfig) -> Figure:
         inc = np.degrees(coverage.best_incidence_rad[sel])
         im = np.isfinite(inc)
         ax.scatter(c[~im, 1], c[~im, 0], -c[~im, 2], s=2, c="0.7", depthshade=False, linewidths=0)
-        ax.scatter(
+        sc = ax.scatter(
             c[im, 1],
             c[im, 0],
             -c[im, 2],
@@ -330,6 +479,7 @@ def plot_3d(log: MissionLog, mesh, coverage, cfg: FigureConfig) -> Figure:
             depthshade=False,
             linewidths=0,
         )
+        fig.colorbar(sc, ax=ax, shrink=0.6, label="best incidence [deg] (grey: not imaged)")
         allp.append(np.column_stack([c[:, 1], c[:, 0], -c[:, 2]]))
     if log.plan is not None:
         for i, lp in enumerate(log.plan.loops):
@@ -346,6 +496,8 @@ def plot_3d(log: MissionLog, mesh, coverage, cfg: FigureConfig) -> Figure:
     ax.plot(tp[:, 1], tp[:, 0], -tp[:, 2], color="#c44e52", lw=1.0, label="true trajectory")
     allp = allp[np.isfinite(allp).all(axis=1)]
     lo, hi = allp.min(axis=0), allp.max(axis=0)
+    flat = hi - lo < 1.0  # a level track and no faces: give each axis some extent
+    lo, hi = np.where(flat, lo - 0.5, lo), np.where(flat, hi + 0.5, hi)
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_zlim(lo[2], hi[2])
@@ -374,18 +526,27 @@ def plot_error_histograms(log: MissionLog, cfg: FigureConfig) -> Figure:
         ),
         ("slope [deg]", np.degrees(np.asarray(log.slope_rad, dtype=float)[follow]), "#55a868"),
     )
-    fig = _new((11, 3.6))
-    for ax, (label, x, colour) in zip(fig.subplots(1, 3), series, strict=True):
+    titles = (
+        "estimated distance error",
+        "true distance error (horizontal, at the vehicle's depth)",
+        "estimated slope",
+    )
+    fig = _new((12, 3.8), {"left": 0.06, "right": 0.99, "top": 0.9, "bottom": 0.15, "wspace": 0.28})
+    for ax, title, (label, x, colour) in zip(fig.subplots(1, 3), titles, series, strict=True):
+        ax.set_title(title, fontsize=9)
         x = x[np.isfinite(x)]
         if x.size:
             ax.hist(x, bins=cfg.histogram_bins, color=colour, alpha=0.85)
+            ax.set_yscale("log")
+            # minor ticks of a log axis cost ~0.3 s of layout per panel and say little here
+            ax.yaxis.set_minor_locator(NullLocator())
             ax.axvline(float(np.mean(x)), color="k", lw=1.0, label=f"mean {np.mean(x):.2f}")
             ax.axvline(0.0, color="0.4", lw=0.8, ls=":")
             ax.legend(fontsize=8)
         else:
             ax.text(0.5, 0.5, "no samples", ha="center", va="center", transform=ax.transAxes)
         ax.set_xlabel(label)
-        ax.set_ylabel("samples")
+        ax.set_ylabel("samples (log scale)")
         ax.grid(alpha=0.3)
     return fig
 
@@ -419,7 +580,9 @@ def plot_coverage_map(rep: Report, cfg: FigureConfig) -> Figure:
     """Target surface unrolled as (azimuth about the area centre, depth): cells mostly
     imaged are coloured by their mean best incidence, the rest grey; profile following
     (left) against the overhead survey (right)."""
-    fig = _new((12, 4.8))
+    fig = _new(
+        (12, 4.8), {"left": 0.06, "right": 0.98, "top": 0.92, "bottom": 0.12, "wspace": 0.06}
+    )
     axes = fig.subplots(1, 2, sharey=True)
     summary = rep.coverage.summary
     centre = np.asarray(summary["area_ne_m"], dtype=float).mean(axis=0)
@@ -465,9 +628,18 @@ def plot_coverage_map(rep: Report, cfg: FigureConfig) -> Figure:
 def build_figures(rep: Report) -> dict[str, Figure]:
     """All report figures by name (see :data:`FIGURES`); coverage figures need a mesh."""
     cfg = rep.config.figures
-    figs = {
-        "distance_slope": plot_distance_slope(rep.log, cfg),
-        "top_view": plot_top_view(rep.log, rep.world_mesh, cfg),
+    events = rep.doc.get("event_log", [])
+    raster = None
+    if rep.world_mesh is not None:
+        raster = depth_raster(rep.world_mesh, _view_box(rep.log, rep.world_mesh), cfg.raster_cells)
+    figs: dict[str, Figure] = {}
+    if rep.log.plan is not None and rep.log.plan.loops and raster is not None:
+        figs["plan"] = plot_plan_on_raster(rep.log.plan, raster)
+    figs |= {
+        "distance_slope": plot_distance_slope(
+            rep.log, cfg, rep.standoff_3d_m, rep.clearance_3d_m, events
+        ),
+        "top_view": plot_top_view(rep.log, rep.world_mesh, cfg, events, raster),
         **(
             {"side_view": plot_side_view(rep.log, rep.world_mesh, cfg)}
             if rep.log.meta.get("type") == "transect"
@@ -481,6 +653,17 @@ def build_figures(rep: Report) -> dict[str, Figure]:
     return figs
 
 
+def plot_plan_on_raster(plan, raster) -> Figure:
+    """The plan figure (:func:`~auvcover.report.plan_plot.plot_plan`) drawn on the true
+    world's top-view depth raster (north (ny,), east (nx,), depth (ny, nx) [m])."""
+    from ..bathymetry.core import Bathymetry
+    from .plan_plot import plan_figure
+
+    north, east, depth = raster
+    bathy = Bathymetry(source="true world", origin=np.zeros(3), north=north, east=east, depth=depth)
+    return plan_figure(bathy, plan)
+
+
 def save_figure(fig: Figure, path: Path, fmt: str, dpi: int) -> None:
     """Write ``fig`` as ``fmt`` (png, svg or pdf)."""
     fig.savefig(path, format=fmt, dpi=dpi)
@@ -489,5 +672,7 @@ def save_figure(fig: Figure, path: Path, fmt: str, dpi: int) -> None:
 def figure_bytes(fig: Figure, fmt: str, dpi: int) -> bytes:
     """``fig`` encoded as ``fmt``."""
     buf = io.BytesIO()
-    fig.savefig(buf, format=fmt, dpi=dpi)
+    # zlib level 1: PNG figures ~15 % larger, encoded ~3× faster than the default 6
+    kw = {"pil_kwargs": {"compress_level": 1}} if fmt == "png" else {}
+    fig.savefig(buf, format=fmt, dpi=dpi, **kw)
     return buf.getvalue()
