@@ -31,6 +31,7 @@ __all__ = [
     "c_object_mesh",
     "pier_mesh",
     "box_union_mesh",
+    "manifold_to_trimesh",
 ]
 
 BUILTIN_NAMES = ("seamount", "pool", "c_object", "pier")
@@ -148,6 +149,11 @@ def box_union_mesh(boxes: list[tuple[tuple[float, float, float], tuple[float, fl
     solid = _box(*boxes[0])
     for lo, hi in boxes[1:]:
         solid = solid + _box(lo, hi)
+    return manifold_to_trimesh(solid)
+
+
+def manifold_to_trimesh(solid) -> trimesh.Trimesh:
+    """A ``manifold3d.Manifold`` as a welded trimesh (same frame, outward normals)."""
     m = solid.to_mesh()
     mesh = trimesh.Trimesh(
         np.asarray(m.vert_properties, dtype=float)[:, :3], np.asarray(m.tri_verts), process=False
