@@ -96,7 +96,15 @@ def cli_reference() -> str:
         f"| {EXIT_INTERNAL} | internal error (a bug in auvcover): one line naming the command and the code location; rerun with `--debug` for the traceback and report it. No output is written (a run's flown part stays in `LOG.part`) |\n",
         "| 130 | interrupted (Ctrl-C or SIGTERM); outputs written so far stay valid |\n",
     ]
+    # sub-apps (``auvcover world generate``) list their own commands
+    commands = []
     for name, cmd in group.commands.items():
+        subs = getattr(cmd, "commands", None)
+        if subs:
+            commands.extend((f"{name} {n}", c) for n, c in subs.items())
+        else:
+            commands.append((name, cmd))
+    for name, cmd in commands:
         out.append(f"\n## `auvcover {name}`\n\n")
         out.append(f"{(cmd.help or '').strip()}\n\n")
         out.append("| argument / option | default | meaning |\n|---|---|---|\n")

@@ -53,6 +53,7 @@ __all__ = [
     "build",
     "generate",
     "summarize",
+    "check_suffix",
     "export_bytes",
 ]
 
@@ -189,7 +190,11 @@ def _debris(rng: np.random.Generator, where: np.ndarray) -> list:
             zc = 0.5 * sy * math.sin(math.radians(tilt)) - 0.15
             parts.append(_box((sx, sy, t), (x, y, zc), roll=tilt, yaw=yaw))
         elif kind == 1:  # a block
-            sx, sy, sz = rng.uniform(0.6, 2.0), rng.uniform(0.6, 2.0), rng.uniform(0.8, 2.6)
+            sx, sy, sz = (
+                rng.uniform(0.6, 2.0),
+                rng.uniform(0.6, 2.0),
+                0.8 + 2.2 * rng.uniform() ** 2,
+            )
             parts.append(
                 _box(
                     (sx, sy, sz),
@@ -200,14 +205,14 @@ def _debris(rng: np.random.Generator, where: np.ndarray) -> list:
                 )
             )
         elif kind == 2:  # a pipe or drum lying
-            r, length = rng.uniform(0.3, 0.8), rng.uniform(1.5, 4.0)
+            r, length = rng.uniform(0.3, 0.7), rng.uniform(1.5, 4.0)
             a = math.radians(yaw)
             d = 0.5 * length * np.array([math.cos(a), math.sin(a), rng.uniform(-0.15, 0.15)])
             c = np.array([x, y, 0.6 * r])
             parts.append(_rod(c - d, c + d, r))
         else:  # a beam leaning on the seabed, 0.24-0.5 m thick
-            r, length = rng.uniform(0.12, 0.25), rng.uniform(2.5, 3.8)
-            elev, a = math.radians(rng.uniform(30.0, 50.0)), math.radians(yaw)
+            r, length = rng.uniform(0.12, 0.25), rng.uniform(2.0, 3.8)
+            elev, a = math.radians(rng.uniform(15.0, 50.0)), math.radians(yaw)
             u = np.array([math.cos(elev) * math.cos(a), math.cos(elev) * math.sin(a), 0])
             u[2] = math.sin(elev)
             p0 = np.array([x, y, -0.3])
@@ -227,9 +232,9 @@ def _ring_points(rng, n: int, centre, half_axes, yaw_rad: float, gap) -> np.ndar
 
 
 def _wreck(rng: np.random.Generator, depth_m: float):
-    length = 7.0 + 23.0 * rng.uniform() ** 0.7
-    beam = max(3.0, length * rng.uniform(0.22, 0.3))
-    height = beam * rng.uniform(0.8, 1.1) + 1.2
+    length = 8.0 + 22.0 * rng.uniform() ** 0.7
+    beam = max(3.2, length * rng.uniform(0.22, 0.3))
+    height = beam * rng.uniform(1.0, 1.3) + 2.0
     half = 0.5 * length
     # the hull: convex hull of stations; pointed bow at +x, transom stern at -x
     pts = []
@@ -261,7 +266,11 @@ def _wreck(rng: np.random.Generator, depth_m: float):
     deck_z = height - drop
     # superstructure: a wheelhouse aft with an overhanging roof, maybe a bridge tier
     wx = -half * rng.uniform(0.3, 0.55)
-    wl, ww, wh = length * rng.uniform(0.12, 0.2), beam * rng.uniform(0.5, 0.7), rng.uniform(2, 3.5)
+    wl, ww, wh = (
+        length * rng.uniform(0.12, 0.2),
+        beam * rng.uniform(0.5, 0.7),
+        rng.uniform(2.5, 4.0),
+    )
     ship.append(_box((wl, ww, wh + 0.3), (wx, 0, deck_z - 0.3 + 0.5 * (wh + 0.3))))
     ov = rng.uniform(0.3, 0.6)
     top = deck_z + wh
@@ -278,23 +287,32 @@ def _wreck(rng: np.random.Generator, depth_m: float):
         hx = half * (0.05 + 0.22 * k)
         hl = min(length * 0.08 + 0.6, 2.5)
         ship.append(_box((hl, 0.5 * beam, 0.9), (hx, 0, deck_z + 0.3)))
-    # a mast, leaning, and a boom reaching out beyond the side: thin protrusions
-    mx = half * rng.uniform(0.2, 0.45)
+    # a mast on the wheelhouse, leaning, or fallen across the fore deck and over the side;
+    # a boom reaching out beyond the side: thin protrusions
     mr = rng.uniform(0.12, 0.2)
-    mh = rng.uniform(3.0, 6.0)
+    mh = rng.uniform(2.0, 5.0)
     lean = np.radians(rng.uniform(-20, 20))
-    mtop = (mx + mh * math.sin(lean) * 0.5, mh * math.sin(lean), deck_z + mh * math.cos(lean))
-    ship.append(_rod((mx, 0, deck_z - 0.3), mtop, mr))
+    if rng.random() < 0.6:  # standing on the wheelhouse roof
+        mx = wx + 0.2 * wl
+        m0 = (mx, 0.0, top - 0.3)
+        mtop = (mx + 0.5 * mh * math.sin(lean), mh * math.sin(lean), top + mh * math.cos(lean))
+    else:
+        mx = half * rng.uniform(0.2, 0.45)
+        s_m = rng.choice([-1.0, 1.0])
+        m0 = (mx, 0.0, deck_z - 0.3)
+        mtop = (mx + rng.uniform(-1.5, 1.5), s_m * (0.5 * beam + 0.6 * mh), deck_z + 0.2)
+    ship.append(_rod(m0, mtop, mr))
     side = rng.choice([-1.0, 1.0])
-    bz = deck_z + rng.uniform(1.0, 2.0)
-    ship.append(_rod((mx, 0, bz), (mx - 1.0, side * (0.5 * beam + rng.uniform(1.5, 3)), bz), 0.13))
+    bx = half * rng.uniform(0.1, 0.4)
+    bz = deck_z + rng.uniform(0.5, 1.5)
+    ship.append(_rod((bx, 0, bz), (bx - 1.0, side * (0.5 * beam + rng.uniform(1.5, 3)), bz), 0.13))
     ship = _union(ship)
-    heel = rng.uniform(-25.0, 25.0)
+    heel = rng.uniform(-20.0, 20.0)
     trim = rng.uniform(-6.0, 6.0)
     yaw = rng.uniform(0.0, 360.0)
     rot = _rot(heel, trim, yaw)
     lo_z = float((pts @ rot.T)[:, 2].min())
-    burial = height * rng.uniform(0.12, 0.3)
+    burial = height * rng.uniform(0.08, 0.2)
     ship = _place(ship, rot, (0.0, 0.0, -lo_z - burial))
     parts = [ship]
     # plating collapsed against the side: a flank that widens below ~1.5-3 m
@@ -319,7 +337,7 @@ def _wreck(rng: np.random.Generator, depth_m: float):
 
 
 def _reef(rng: np.random.Generator, depth_m: float):
-    top = rng.uniform(8.0, 13.0)
+    top = rng.uniform(9.0, 14.0)
     r_low, r_high = rng.uniform(3.0, 5.5), rng.uniform(1.5, 2.8)
     parts = [_rod((0, 0, -1.0), (0, 0, top - 1.0), r_low, r_high)]
     # the head: wider than the neck below it (an overhang), tilted (a sloping top)
@@ -357,13 +375,13 @@ def _reef(rng: np.random.Generator, depth_m: float):
 
 def _breakwater(rng: np.random.Generator, depth_m: float):
     length = rng.uniform(25.0, 45.0)
-    courses = int(rng.integers(4, 7))
+    courses = int(rng.integers(5, 8))
     core = rng.uniform(3.5, 5.5)
     yaw = rng.uniform(0, 180)
     breaches = set(rng.choice(np.arange(2, 8), size=int(rng.integers(1, 3)), replace=False))
     parts = []
     z = -0.5
-    heights = rng.uniform(1.6, 2.4, courses)
+    heights = rng.uniform(1.6, 2.2, courses)
     for i, h in enumerate(heights):
         # lower courses are wider: the flank widens downwards in steps
         width = core + (courses - 1 - i) * rng.uniform(0.3, 0.7) + (i == 0) * rng.uniform(1, 2)
@@ -444,11 +462,9 @@ def _pilings(rng: np.random.Generator, depth_m: float):
             # a scour mound of rubble round the foot: widens below ~0.5-1.2 m
             parts.append(_ellipsoid((1.2 + 2 * r, 1.0 + 2 * r, rng.uniform(0.5, 1.2)), (x, y, 0)))
     # pile caps along each row and the deck
-    for i, x in enumerate(xs):
+    for x in xs:
         parts.append(_box((0.8, (ny - 1) * sy + 1.4, 0.7), (x, 0, soffit - 0.3)))
-    parts.append(
-        _box(((nx - 1) * sx + 2.0, (ny - 1) * sy + 2.0, 0.5), (0, 0, deck_top - 0.25))
-    )
+    parts.append(_box(((nx - 1) * sx + 2.0, (ny - 1) * sy + 2.0, 0.5), (0, 0, deck_top - 0.25)))
     # underwater bracing between neighbouring piles: thin members, undersides look down
     for bz in brace_z:
         for i in range(nx):
@@ -499,7 +515,9 @@ class Structure:
 def _check(kind: str, seed: int, seabed_depth_m: float, roughness_m: float | None) -> float:
     if kind not in KINDS:
         raise BathymetryError(
-            f"unknown structure kind {kind!r}", where="KIND", hint="choose one of " + ", ".join(KINDS)
+            f"unknown structure kind {kind!r}",
+            where="KIND",
+            hint="choose one of " + ", ".join(KINDS),
         )
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**32:
         raise BathymetryError(
@@ -589,16 +607,17 @@ def _seabed(rng, foot: np.ndarray, field_relief, field_grain):
     return verts, faces, height
 
 
-def _holes(rng, cent: np.ndarray, jag: np.ndarray, pick: np.ndarray, n: int, radius_m):
+def _holes(rng, cent: np.ndarray, jag: np.ndarray, allowed: np.ndarray, n: int, radius_m):
     """(m,) bool: faces to drop, ``n`` ragged holes of radius in ``radius_m`` [m] (scaled
-    by ``jag`` (m,) per face) centred on faces chosen among the indices ``pick``; ``cent``
-    (m, 3) face centres [m]."""
+    by ``jag`` (m,) per face) centred on faces where ``allowed`` (m,) bool, and taking only
+    such faces; ``cent`` (m, 3) face centres [m]."""
     drop = np.zeros(len(cent), dtype=bool)
+    pick = np.flatnonzero(allowed)
     if len(pick) == 0 or n == 0:
         return drop
     for f in rng.choice(pick, size=min(n, len(pick)), replace=False):
         r = rng.uniform(*radius_m)
-        drop |= np.linalg.norm(cent - cent[f], axis=1) < r * jag
+        drop |= allowed & (np.linalg.norm(cent - cent[f], axis=1) < r * jag)
     return drop
 
 
@@ -658,16 +677,18 @@ def build(
     cent = skin.triangles_center
     nz, zc, hz = skin.face_normals[:, 2], cent[:, 2], height(cent[:, :2])
     jag = 1.0 + 0.35 * np.clip(hole_field(cent), -2.0, 2.0)
-    under = np.flatnonzero((nz < -0.5) & (zc > hz + 0.3))
-    base = np.flatnonzero(zc < hz + 0.8)
-    wall = np.flatnonzero((np.abs(nz) < 0.3) & (zc > hz + 1.0))
+    # ceilings (looking down), crevices at the base, one small patch on a wall: a camera
+    # sees the walls, and a hole across a wall is where a horizontal section breaks open
+    under = (nz < -0.3) & (zc > hz + 0.3)
+    base = zc < hz + 0.8
+    wall = (np.abs(nz) < 0.3) & (zc > hz + 1.0)
     drop = _holes(rng, cent, jag, under, 5, (0.4, 1.2))
     drop |= _holes(rng, cent, jag, base, 4, (0.5, 1.2))
-    drop |= _holes(rng, cent, jag, wall, 2, (0.2, 0.5))
+    drop |= _holes(rng, cent, jag, wall, 1, (0.15, 0.35))
     skin.update_faces(~drop)
     skin.remove_unreferenced_vertices()
     sc = sea.triangles_center
-    near = np.flatnonzero(np.linalg.norm(sc[:, None, :2] - foot[None], axis=2).min(axis=1) < 3)
+    near = np.linalg.norm(sc[:, None, :2] - foot[None], axis=2).min(axis=1) < 3.0
     sea_jag = 1.0 + 0.35 * np.clip(hole_field(sc), -2.0, 2.0)
     sea.update_faces(~_holes(rng, sc, sea_jag, near, 3, (0.5, 1.5)))
     sea.remove_unreferenced_vertices()
@@ -760,13 +781,13 @@ def summarize(mesh: trimesh.Trimesh) -> MeshSummary:
     )
 
 
-def export_bytes(mesh: trimesh.Trimesh, suffix: str, flag: str = "-o") -> bytes:
-    """``mesh`` encoded as a ``suffix`` file (``.ply`` binary, ``.stl``, ``.obj``, ``.off``).
+def check_suffix(suffix: str, flag: str = "-o") -> str:
+    """The trimesh file type of a mesh file ``suffix`` (``.ply`` → ``"ply"``).
 
     Raises
     ------
     OutputError
-        A suffix that is not a mesh format ``load`` reads.
+        A suffix that is not a mesh format :func:`auvcover.bathymetry.load` reads.
     """
     s = suffix.lower()
     if s not in MESH_SUFFIXES:
@@ -775,6 +796,18 @@ def export_bytes(mesh: trimesh.Trimesh, suffix: str, flag: str = "-o") -> bytes:
             where=flag,
             hint="use one of " + " ".join(MESH_SUFFIXES),
         )
-    kw = {"encoding": "binary"} if s == ".ply" else {}
-    data = mesh.export(file_type=s[1:], **kw)
+    return s[1:]
+
+
+def export_bytes(mesh: trimesh.Trimesh, suffix: str, flag: str = "-o") -> bytes:
+    """``mesh`` encoded as a ``suffix`` file (``.ply`` binary, ``.stl``, ``.obj``, ``.off``).
+
+    Raises
+    ------
+    OutputError
+        See :func:`check_suffix`.
+    """
+    file_type = check_suffix(suffix, flag)
+    kw = {"encoding": "binary"} if file_type == "ply" else {}
+    data = mesh.export(file_type=file_type, **kw)
     return data.encode() if isinstance(data, str) else bytes(data)
