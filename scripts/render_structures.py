@@ -54,7 +54,11 @@ def render(kind: str, seed: int, out: Path) -> Path:
     ax.set_zlabel("z [m]")
     ax2 = fig.add_subplot(1, 3, 2)
     v = mesh.vertices
-    tp = ax2.tripcolor(v[:, 0], v[:, 1], mesh.faces, v[:, 2], shading="gouraud", cmap="terrain")
+    # painter's order: higher faces drawn last, so a deck hides the seabed under it
+    order = np.argsort(v[mesh.faces, 2].mean(axis=1), kind="stable")
+    tp = ax2.tripcolor(
+        v[:, 0], v[:, 1], mesh.faces[order], v[:, 2], shading="gouraud", cmap="terrain"
+    )
     fig.colorbar(tp, ax=ax2, label="z [m]")
     ax2.set_aspect("equal")
     ax2.set_title("top view (white: no data)")

@@ -331,8 +331,7 @@ def _wreck(rng: np.random.Generator, depth_m: float):
     n = int(rng.integers(10, 22))
     where = _ring_points(rng, n, (0.0, 0.0), (half, 0.5 * beam), a, (1.0, 8.0))
     parts += _debris(rng, where)
-    foot = _ring_points(rng, 0, (0, 0), (half, 0.5 * beam), a, (0, 0))
-    foot = np.vstack([foot, where, [[half * ax[0], half * ax[1]], [-half * ax[0], -half * ax[1]]]])
+    foot = np.vstack([where, half * ax, -half * ax])  # debris, bow, stern
     return _union(parts), foot
 
 
