@@ -364,7 +364,7 @@ def _reef(rng: np.random.Generator, depth_m: float):
         p0 = np.array([base_r * math.cos(t), base_r * math.sin(t), z])
         out = np.array([math.cos(t), math.sin(t), rng.uniform(-0.2, 1.0)])
         out /= np.linalg.norm(out)
-        parts.append(_rod(p0, p0 + rng.uniform(1.8, 3.0) * out, rng.uniform(0.1, 0.2)))
+        parts.append(_rod(p0, p0 + rng.uniform(1.0, 2.0) * out, rng.uniform(0.1, 0.2)))
     n = int(rng.integers(8, 16))
     where = _ring_points(rng, n, (0, 0), (aa, aa), 0.0, (-1.0, 6.0))
     parts += _debris(rng, where)
