@@ -25,13 +25,15 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def direct_requirements() -> list[Requirement]:
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    own = project["name"].lower()
     reqs = list(project.get("dependencies", []))
     for extra in project.get("optional-dependencies", {}).values():
         reqs.extend(extra)
     seen: dict[str, Requirement] = {}
     for text in reqs:
         r = Requirement(text)
-        seen.setdefault(r.name.lower(), r)
+        if r.name.lower() != own:  # an extra naming another extra of this project
+            seen.setdefault(r.name.lower(), r)
     return list(seen.values())
 
 
