@@ -92,17 +92,22 @@ def test_html_loads_in_headless_chromium(html_path, tmp_path):
         ),
         encoding="utf-8",
     )
-    dom = subprocess.run(
-        _chromium(tmp_path, "--dump-dom", probe.as_uri()),
+    dom = _dump_dom(tmp_path, probe)
+    assert "<h1>auvcover report: synthetic-cylinder</h1>" in dom
+    widths = [int(w) for w in re.findall(r'data-natural-width="(\d+)"', dom)]
+    assert len(widths) == len(COVERAGE_FIGURES)
+    assert min(widths) > 300  # decoded, not broken images (width 0)
+
+
+def _dump_dom(tmp_path, page):
+    """The DOM of ``page`` after headless Chromium has loaded it (and run its scripts)."""
+    return subprocess.run(
+        _chromium(tmp_path, "--dump-dom", page.as_uri()),
         capture_output=True,
         text=True,
         timeout=180,
         check=True,
     ).stdout
-    assert "<h1>auvcover report: synthetic-cylinder</h1>" in dom
-    widths = [int(w) for w in re.findall(r'data-natural-width="(\d+)"', dom)]
-    assert len(widths) == len(COVERAGE_FIGURES)
-    assert min(widths) > 300  # decoded, not broken images (width 0)
 
 
 #: records uncaught errors, rejected promises and console.error calls from the page's start
@@ -137,13 +142,7 @@ def test_3d_view_renders_without_console_errors(html_path, tmp_path):
         text.replace("<head>", "<head>" + _ERROR_PROBE, 1).replace("</body>", report_js),
         encoding="utf-8",
     )
-    dom = subprocess.run(
-        _chromium(tmp_path, "--dump-dom", probe.as_uri()),
-        capture_output=True,
-        text=True,
-        timeout=180,
-        check=True,
-    ).stdout
+    dom = _dump_dom(tmp_path, probe)
     assert re.search(r'data-errors="\[\]"', dom), re.findall(r'data-errors="([^"]*)"', dom)
     assert int(re.search(r'data-canvases="(-?\d+)"', dom).group(1)) >= 1
     # structure, imaged faces, planned path, navigation and true tracks
