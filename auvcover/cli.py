@@ -688,19 +688,18 @@ def report_cmd(
     from .errors import EXIT_GATE_FAILED
     from .report import evaluate_gates, parse_gate
     from .report.html import headline_rows, report_notes
-    from .report.output import FORMATS, _clean, build_log_report, check_report_dir, write_report
+    from .report.output import (
+        _clean,
+        build_log_report,
+        check_format,
+        check_report_dir,
+        write_report,
+    )
 
     fail_if = list(fail_if or [])
     for expr in fail_if:
         parse_gate(expr)  # syntax errors before any work
-    if fmt not in FORMATS:
-        from .errors import ReportError
-
-        raise ReportError(
-            f"unknown figure format {fmt!r}",
-            where="--format",
-            hint=f"use one of {', '.join(FORMATS)}",
-        )
+    check_format(fmt)
     check_report_dir(output)
     rep, source, recovery = build_log_report(log, world=world, recover=recover)
     results = evaluate_gates(_clean(rep.to_dict()), fail_if)  # unevaluable: nothing written

@@ -24,6 +24,7 @@ __all__ = [
     "FORMATS",
     "prepare_output_dir",
     "check_report_dir",
+    "check_format",
     "report_json",
     "write_report",
     "build_log_report",
@@ -107,6 +108,16 @@ def _swap_in(tmp: Path, out: Path) -> None:
         shutil.rmtree(old, ignore_errors=True)
 
 
+def check_format(fmt: str) -> None:
+    """Refuse a figure format that is not one of :data:`FORMATS` (before any work)."""
+    if fmt not in FORMATS:
+        raise ReportError(
+            f"unknown figure format {fmt!r}",
+            where="--format",
+            hint=f"use one of {', '.join(FORMATS)}",
+        )
+
+
 def _clean(obj: Any) -> Any:
     """Replace non-finite floats by None so the document is strict JSON."""
     if isinstance(obj, dict):
@@ -157,12 +168,7 @@ def write_report(
         "gates": [{"expr": r.gate.expr, "value": r.value, "failed": r.failed} for r in results],
         "passed": not any(r.failed for r in results),
     }
-    if fmt not in FORMATS:
-        raise ReportError(
-            f"unknown figure format {fmt!r}",
-            where="--format",
-            hint=f"use one of {', '.join(FORMATS)}",
-        )
+    check_format(fmt)
     out = check_report_dir(out_dir)
     try:
         tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".part", dir=out.parent))
@@ -266,12 +272,7 @@ def report_log_file(
     Returns the report, the written paths and where the world mesh came from. Raises
     :class:`~auvcover.errors.RecordingError` for a missing, truncated or non-auvcover log.
     """
-    if fmt not in FORMATS:
-        raise ReportError(
-            f"unknown figure format {fmt!r}",
-            where="--format",
-            hint=f"use one of {', '.join(FORMATS)}",
-        )
+    check_format(fmt)
     check_report_dir(out_dir)
     rep, source, _ = build_log_report(log_path, world=world, config=config)
     paths = write_report(rep, out_dir, fmt, gates=gates)

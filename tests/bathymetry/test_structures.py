@@ -208,10 +208,9 @@ def test_cli_bad_input_one_line_exit_2(tmp_path, args, text):
 
 
 def test_run_a_short_mission_on_a_generated_world(worlds, tmp_path):
-    from auvcover.planfile import plan_file
-    from auvcover.online import run
-
     from auvcover.mission.schema import load_mission
+    from auvcover.online import run
+    from auvcover.planfile import plan_file
     from auvcover.recording import Recorder
 
     _, path = worlds["reef"]
