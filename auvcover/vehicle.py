@@ -9,7 +9,18 @@ from dataclasses import dataclass
 
 from .config import field
 
-__all__ = ["VehicleConfig"]
+__all__ = ["VehicleConfig", "velocity_response"]
+
+
+def velocity_response(cur: float, ref: float, vmax: float, decay: float, dmax: float) -> float:
+    """One DOF's velocity after a step under setpoint ``ref``: the low-level velocity loop
+    as a first-order response with speed and acceleration limits (COLA2's controller seen
+    from outside). ``decay`` = exp(−dt/τ), ``dmax`` = max acceleration × dt. The simulator
+    flies it; the safety filter predicts with it (to tell the current from the DVL's ground
+    velocity)."""
+    r = min(max(ref, -vmax), vmax)
+    target = r + (cur - r) * decay
+    return cur + min(max(target - cur, -dmax), dmax)
 
 
 @dataclass(frozen=True)

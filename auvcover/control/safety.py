@@ -61,6 +61,7 @@ import numpy as np
 
 from ..angles import yaw_rotation
 from ..config import field
+from ..vehicle import velocity_response
 
 __all__ = ["SafetyConfig", "SafetyFilter", "Evidence", "stop_speed", "SOURCES"]
 
@@ -228,10 +229,8 @@ class SafetyFilter:
         self.current_ned = np.zeros(3)
         self._alpha = 1.0 - math.exp(-dt / cfg.current_window_s)
         self.max_current = cfg.max_current_mps or max(v.max_sway_mps - follow_sway_mps, 0.0)
-        self.dt = dt
         #: extra distance kept per source ("map", "altimeter", "prior") [m]
         self._buffers = np.array([cfg.buffer_m, cfg.altimeter_buffer_m, cfg.prior_uncertainty_m])
-        self.evidence = Evidence.empty()
         self._contact = np.zeros((0, 3))
         # state, for the log
         self.active = False
@@ -239,16 +238,23 @@ class SafetyFilter:
         self.min_gap_m = math.inf
         self._last_act = -math.inf
         self.abort_reason = ""
-        self._abort_sent = False
 
     # ------------------------------------------------------------------ the filter
     def _update_current(self, nu_dvl: np.ndarray, psi_hat: float) -> None:
         # the model is advanced by the setpoint the vehicle was given last step, which is
         # what the DVL's latest ground velocity answers
-        ref = np.clip(self._last_cmd, -self.limits, self.limits)
-        cur = self._nu_model
-        target = ref + (cur - ref) * self._decay
-        self._nu_model = cur + np.clip(target - cur, -self._amax_dt, self._amax_dt)
+        self._nu_model = np.array(
+            [
+                velocity_response(c, r, vmax, k, self._amax_dt)
+                for c, r, vmax, k in zip(
+                    self._nu_model.tolist(),
+                    self._last_cmd.tolist(),
+                    self.limits.tolist(),
+                    self._decay.tolist(),
+                    strict=True,
+                )
+            ]
+        )
         meas = yaw_rotation(psi_hat) @ (np.asarray(nu_dvl[:3], dtype=float) - self._nu_model)
         meas[2] = 0.0  # the current is horizontal
         self.current_ned += self._alpha * (meas - self.current_ned)
@@ -308,18 +314,16 @@ class SafetyFilter:
         """
         cfg = self.cfg
         self._update_current(nu_dvl, float(eta_hat[3]))
-        if not self._abort_sent and self.max_current > 0.0:
+        if not self.abort_reason and self.max_current > 0.0:
             speed = float(np.hypot(self.current_ned[0], self.current_ned[1]))
             if speed > self.max_current and t > cfg.current_window_s:
                 self.abort_reason = (
                     f"current {speed:.3f} m/s exceeds the sway authority left to hold the line "
                     f"({self.max_current:.3f} m/s: safety.max_current_mps)"
                 )
-                self._abort_sent = True
         if not cfg.enabled:
             self._last_cmd = np.asarray(nu_ref[:3], dtype=float)
             return nu_ref
-        self.evidence = evidence
         gap, normal, s_max, source = self.constraints(eta_hat, evidence)
         out = np.asarray(nu_ref, dtype=float).copy()
         self.min_gap_m = float(gap.min()) if len(gap) else math.inf
@@ -350,11 +354,9 @@ class SafetyFilter:
                     acted_by = int(source[order][j])
             v = np.clip(v, -self.limits, self.limits)
             if float(np.max(np.abs(v - out[:3]))) > cfg.report_mps:
-                out[:3] = v
                 self._last_act = t
                 self.reason = SOURCES[acted_by] if acted_by >= 0 else self.reason
-            else:
-                out[:3] = v
+            out[:3] = v
         self.active = t - self._last_act <= cfg.hold_s
         self._last_cmd = out[:3].copy()
         return out

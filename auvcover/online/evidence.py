@@ -74,7 +74,6 @@ class EvidenceGatherer:
         )
         self.max_points = int(max_points)
         self._prior_dirs = sphere_directions(cfg.prior_rays)
-        self._alt_pts: list[tuple[float, np.ndarray]] = []
         #: (time, sensor position, returns) of the remembered pings, world frame
         self._alt_rays: list[tuple[float, np.ndarray, np.ndarray]] = []
         #: how far the prior is from what the bottom-looking beams measure [m] (low-passed)
@@ -83,24 +82,18 @@ class EvidenceGatherer:
         self._next_update = -math.inf
 
     def observe_altimeter(
-        self,
-        t: float,
-        points_body: np.ndarray,
-        eta_hat: np.ndarray,
-        origin_body: np.ndarray | None = None,
+        self, t: float, points_body: np.ndarray, eta_hat: np.ndarray, origin_body: np.ndarray
     ) -> None:
         """Remember the returns of a ping (body frame, at the ping's navigation pose) and the
-        water each beam crossed on its way (from ``origin_body``, the sensor)."""
+        water each beam crossed on its way from ``origin_body``, the sensor."""
         if len(points_body):
             rot = yaw_rotation(float(eta_hat[3]))
-            if origin_body is not None:
-                o = np.asarray(eta_hat[:3], dtype=float) + rot @ np.asarray(origin_body, float)
-                hits = np.asarray(eta_hat[:3], dtype=float) + points_body @ rot.T
-                self._alt_rays.append((t, o, hits))
-                if self._prior is not None:
-                    self._check_prior(o, hits)
-            world = np.asarray(eta_hat[:3], dtype=float) + points_body @ rot.T
-            self._alt_pts.append((t, world))
+            pos = np.asarray(eta_hat[:3], dtype=float)
+            o = pos + rot @ np.asarray(origin_body, dtype=float)
+            hits = pos + points_body @ rot.T
+            self._alt_rays.append((t, o, hits))
+            if self._prior is not None:
+                self._check_prior(o, hits)
 
     def _check_prior(self, origin: np.ndarray, hits: np.ndarray) -> None:
         """Compare a ping's ranges with the same beams cast against the prior: the misfit
@@ -145,19 +138,19 @@ class EvidenceGatherer:
             if len(body):
                 # a single return (an outlier, a fish) is not an obstacle: only cells whose
                 # occupancy shows repeated returns count
-                occ = local_map.occupancy(pos + body @ rot.T)
-                body = body[occ >= cfg.map_min_occupancy]
+                cells = pos + body @ rot.T
+                solid = local_map.occupancy(cells) >= cfg.map_min_occupancy
+                body, cells = body[solid], cells[solid]
             if len(body):
                 rho = np.hypot(body[:, 0], body[:, 1])
-                pts.append(pos + body @ rot.T)
+                pts.append(cells)
                 src.append(np.zeros(len(body), dtype=int))
                 zs.append(rho * self.tan_half_beam + 0.5 * local_map.res)
                 inf.append(np.full(len(body), 0.5 * local_map.res))
         keep = t - cfg.altimeter_memory_s
-        self._alt_pts = [(ta, p) for ta, p in self._alt_pts if ta >= keep]
         self._alt_rays = [r for r in self._alt_rays if r[0] >= keep]
-        if self._alt_pts:
-            p = np.concatenate([p for _, p in self._alt_pts])
+        if self._alt_rays:
+            p = np.concatenate([hits for _, _, hits in self._alt_rays])
             near = np.linalg.norm(p - pos, axis=1) <= self.reach
             p = p[near]
             pts.append(p)

@@ -23,7 +23,7 @@ import numpy as np
 
 from ..angles import wrap_angle
 from ..environment import CurrentConfig
-from ..vehicle import VehicleConfig
+from ..vehicle import VehicleConfig, velocity_response
 
 __all__ = ["VehicleState", "Vehicle", "Current", "wrap_angle"]
 
@@ -145,12 +145,7 @@ class Vehicle:
             decay = self._decay[dt] = tuple(math.exp(-dt / tau) for tau in self._tau)
         new = [0.0, 0.0, 0.0, 0.0]
         for i in range(4):
-            vmax = self._vmax[i]
-            r = min(max(ref[i], -vmax), vmax)
-            cur = nu[i]
-            target = r + (cur - r) * decay[i]
-            dmax = self._amax[i] * dt
-            new[i] = cur + min(max(target - cur, -dmax), dmax)
+            new[i] = velocity_response(nu[i], ref[i], self._vmax[i], decay[i], self._amax[i] * dt)
         n, e, d, psi = self.state.eta.tolist()
         psi_mid = psi + 0.5 * new[3] * dt
         c, s = math.cos(psi_mid), math.sin(psi_mid)
