@@ -43,10 +43,23 @@ def estimate(
     t: float = 0.0,
     t_newest: float = 0.0,
     detected: bool = True,
+    d_near: float = math.nan,
+    extent: float = 10.0,
 ) -> ProfileEstimate:
-    """A profile estimate: slope ``a``, intercept ``b`` [m], d̂ ``d`` [m], ``n`` cells."""
+    """A profile estimate: slope ``a``, intercept ``b`` [m], d̂ ``d`` [m], ``n`` cells, the
+    nearest evidence ``d_near`` [m] (NaN: none closer than the fit) and the ``extent`` of
+    the wall seen [m] (default: a long wall)."""
     return ProfileEstimate(
-        region=region, t=t, a=a, b=b, d=d, n=n, t_newest=t_newest, detected=detected
+        region=region,
+        t=t,
+        a=a,
+        b=b,
+        d=d,
+        n=n,
+        t_newest=t_newest,
+        detected=detected,
+        d_near=d_near,
+        extent=extent,
     )
 
 

@@ -60,6 +60,22 @@ class HorizontalConfig:
         gt=0.0,
         le=90.0,
     )
+    recovery: str = field(
+        "path",
+        doc="what the vehicle does when the front region loses the profile: path flies the "
+        "loop's planned path (Ω off the prior) facing the structure until the profile is seen "
+        "again; circle traces the paper's recovery circle round the point δh ahead (kept for "
+        "runs without a plan and for comparison)",
+        choices=("path", "circle"),
+    )
+    wall_min_extent_m: float = field(
+        1.0,
+        doc="a region's cells must span at least this much along the profile to count as a "
+        "wall: ahead, to follow; to starboard, to turn 90° at. A protrusion of a ragged face, "
+        "a pile or a boulder a few decimetres across is no profile and no concave corner; 0 "
+        "takes any detection (the paper's rule)",
+        ge=0.0,
+    )
 
 
 @dataclass(frozen=True)

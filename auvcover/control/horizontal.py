@@ -9,6 +9,9 @@ Rules, in the order they are checked each step:
    plus 90°. This moves the front region to where the right region was (concave corners).
    With ``turn_lead_s`` > 0 the turn fires earlier, at δh + ``turn_lead_s`` × the sway
    speed commanded, by the distance the vehicle coasts while it stops.
+   **(choice)** The right region's cells must span at least ``wall_min_extent_m`` along
+   the hull: a protrusion of a ragged face, a pile or a boulder a few decimetres across is
+   no concave corner, and turning 90° at it points the vehicle into open water.
    A right-region fit ``y = a·x + b`` steeper than ``lost_slope_deg`` does not count: it is
    the wall *ahead* seen edge-on (when δh is small next to the hull, as in a 1.5 m pool
    run, the front wall's cells reach into the right region), not a wall to starboard.
@@ -47,7 +50,11 @@ Rules, in the order they are checked each step:
    ``x = a·y + b`` (body frame, y to starboard), surge ``u = PI(−e_hf)`` (too far → forward),
    yaw rate ``r = PI(−atan a)`` (a > 0: the wall recedes to starboard, its normal points to
    port of the bow, so turn to port), and sway ``v = Vy`` when ``|e_hf| <
-   distance_tolerance_m`` and ``|atan a| < slope_tolerance_deg``, else 0.
+   distance_tolerance_m`` and ``|atan a| < slope_tolerance_deg``, else 0. **(choice)**
+   The surge also sees the region's nearest evidence d_near (a low percentile of its cells'
+   distances, :class:`~auvcover.estimation.ProfileEstimate`): e_hf = δh − min(d̂, d_near +
+   distance_tolerance_m), so a protrusion closer than δh − the tolerance, which the line fit
+   over a ragged face averages out, is kept at δh − the tolerance. The slope stays the fit's.
 
 Both PI integrals are reset when a turn or a recovery ends, since they belonged to the
 previous face of the profile.
@@ -77,6 +84,8 @@ class EstimateLike(Protocol):
     d: float
     detected: bool
     t_newest: float
+    d_near: float
+    extent: float
 
 
 class HorizontalFollower:
@@ -130,7 +139,12 @@ class HorizontalFollower:
 
         Also used by the executor's approach. Sets :attr:`e_hf` and :attr:`slope` [rad].
         """
-        e_hf = self.offset_m - front.d
+        d = front.d
+        if front.d_near + self._dist_tol < d:
+            # a protrusion closer than δh − the tolerance, which the line fit averages out
+            # over a ragged face: the surge keeps it at δh − the tolerance
+            d = front.d_near + self._dist_tol
+        e_hf = self.offset_m - d
         slope = math.atan(front.a)
         self.e_hf = e_hf
         self.slope = slope
@@ -140,15 +154,24 @@ class HorizontalFollower:
         return u, r, ok
 
     def frontal(self, front: EstimateLike) -> bool:
-        """The front region holds a frontal profile: detected and not steeper than allowed."""
-        return bool(front.detected) and abs(front.a) <= self._lost_slope
+        """The front region holds a frontal profile: detected, not steeper than allowed and
+        spanning at least ``wall_min_extent_m``."""
+        return (
+            bool(front.detected)
+            and abs(front.a) <= self._lost_slope
+            and front.extent >= self.cfg.wall_min_extent_m
+        )
 
     def lateral(self, right: EstimateLike) -> bool:
         """The right region holds a profile to starboard: detected and its fit ``y = a·x + b``
         not steeper than ``lost_slope_deg``. A steeper fit is the front profile's end seen
         edge-on (cells of the wall ahead that fall in the right region when δh is small
         next to the hull), not a wall to the right: it must not trigger the 90° turn."""
-        return bool(right.detected) and abs(right.a) <= self._lost_slope
+        return (
+            bool(right.detected)
+            and abs(right.a) <= self._lost_slope
+            and right.extent >= self.cfg.wall_min_extent_m
+        )
 
     def _forget_side(self) -> None:
         self._side_d = math.nan  # the remembered side wall's distance, swayed since

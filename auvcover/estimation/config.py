@@ -34,3 +34,12 @@ class EstimationConfig:
         doc="width of the strips along the profile in which the nearest surface is found",
         gt=0.0,
     )
+    near_percentile: float = field(
+        10.0,
+        doc="a region's nearest evidence (d_near) is this percentile of its cells' distances "
+        "along its normal axis: protrusions of a ragged face that the line fit averages out; "
+        "the horizontal surge loop keeps it at least control.horizontal.distance_tolerance_m "
+        "inside δh",
+        ge=0.0,
+        le=100.0,
+    )

@@ -90,6 +90,12 @@ class ProfileEstimate:
         Time of the newest return among those cells [s]; -inf when there are none.
     detected : bool
         The region holds at least ``min_points`` cells and the fit is defined.
+    d_near : float
+        The region's nearest evidence: the ``near_percentile`` of its cells' distances along
+        the normal axis [m] (a protrusion the line fit averages out); NaN when not detected.
+    extent : float
+        Span of the cells along the profile (the independent axis u) [m]: how much of a
+        wall the region sees; 0 when not detected.
     """
 
     region: str
@@ -100,6 +106,8 @@ class ProfileEstimate:
     n: int
     t_newest: float
     detected: bool
+    d_near: float = math.nan
+    extent: float = 0.0
 
 
 def fit_line(u: np.ndarray, v: np.ndarray) -> tuple[float, float]:
@@ -170,7 +178,12 @@ def regions(
 
 
 def estimate_region(
-    region: str, pts: np.ndarray, times: np.ndarray, t: float, min_points: int
+    region: str,
+    pts: np.ndarray,
+    times: np.ndarray,
+    t: float,
+    min_points: int,
+    near_percentile: float = 10.0,
 ) -> ProfileEstimate:
     """Fit one region's points (body frame, already inside its box).
 
@@ -186,6 +199,8 @@ def estimate_region(
         Time of the estimate [s].
     min_points : int
         Cells needed to detect a profile.
+    near_percentile : float
+        Percentile of the cells' normal-axis distances reported as ``d_near``.
     """
     iu, iv, sign = REGION_AXES[region]
     n = len(pts)
@@ -195,8 +210,19 @@ def estimate_region(
     a, b = fit_line(pts[:, iu], pts[:, iv])
     if not math.isfinite(a):
         return ProfileEstimate(region, t, math.nan, math.nan, math.nan, n, t_newest, False)
-    u0 = min(max(0.0, float(pts[:, iu].min())), float(pts[:, iu].max()))
-    return ProfileEstimate(region, t, a, b, sign * (a * u0 + b), n, t_newest, True)
+    u_lo, u_hi = float(pts[:, iu].min()), float(pts[:, iu].max())
+    u0 = min(max(0.0, u_lo), u_hi)
+    d_near = nearest_distance(sign * pts[:, iv], near_percentile)
+    return ProfileEstimate(
+        region, t, a, b, sign * (a * u0 + b), n, t_newest, True, d_near, u_hi - u_lo
+    )
+
+
+def nearest_distance(v: np.ndarray, percentile: float) -> float:
+    """The ``percentile`` (0-100) of the distances ``v`` (n,) [m], by the nearest rank
+    (no interpolation: a distance some cell has)."""
+    k = min(len(v) - 1, int(percentile / 100.0 * len(v)))
+    return float(np.partition(v, k)[k])
 
 
 # moment features [x y z xx yy zz xy xz yz 1] as products of columns of [x y z 1]
@@ -212,9 +238,11 @@ def _estimate_from_sums(
     t: float,
     min_points: int,
     u_span: tuple[float, float],
+    d_near: float,
 ) -> ProfileEstimate:
     """:func:`estimate_region` from the moment sums [x y z xx yy zz xy xz yz n] of its
-    points and the span (min, max) of their independent coordinate.
+    points, the span (min, max) of their independent coordinate and their nearest
+    evidence ``d_near`` [m].
 
     Same corrected least-squares formulas as :func:`fit_line`, evaluated on sums.
     """
@@ -229,7 +257,9 @@ def _estimate_from_sums(
     a = (n * suv - su * sv) / den
     b = (sv - a * su) / n
     u0 = min(max(0.0, u_span[0]), u_span[1])
-    return ProfileEstimate(region, t, a, b, sign * (a * u0 + b), n, t_newest, True)
+    return ProfileEstimate(
+        region, t, a, b, sign * (a * u0 + b), n, t_newest, True, d_near, u_span[1] - u_span[0]
+    )
 
 
 class ProfileEstimator:
@@ -343,8 +373,16 @@ class ProfileEstimator:
             t_new = np.where(inside, times, -math.inf).max(axis=1).tolist()
             u_lo = np.where(inside, u, math.inf).min(axis=1).tolist()
             u_hi = np.where(inside, u, -math.inf).max(axis=1).tolist()
-            for name, srow, tn, u0, u1 in zip(self.boxes, sums, t_new, u_lo, u_hi, strict=True):
-                out[name] = _estimate_from_sums(name, srow, tn, t, self.cfg.min_points, (u0, u1))
+            for r, (name, srow, tn, u0, u1) in enumerate(
+                zip(self.boxes, sums, t_new, u_lo, u_hi, strict=True)
+            ):
+                d_near = math.nan
+                if srow[9] >= self.cfg.min_points:
+                    v = pts[inside[r], self._iv[r]]
+                    d_near = nearest_distance(self._sign[r] * v, self.cfg.near_percentile)
+                out[name] = _estimate_from_sums(
+                    name, srow, tn, t, self.cfg.min_points, (u0, u1), d_near
+                )
         self._t_last = t
         self.last = out
         return out

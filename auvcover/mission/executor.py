@@ -25,8 +25,13 @@ Coverage missions (``type: coverage``), states and rules:
     At the start point and depth: while the front region detects nothing, creep forward at
     ``executor.approach_speed_mps`` holding the start heading; once it detects a profile, the
     surge and yaw PIs of the horizontal follower regulate to δh (no sway) until ``|e_hf|`` and
-    ``|atan a|`` are within the follower's tolerances, which starts ``follow``. After
-    ``executor.approach_timeout_s`` the loop is skipped (``approach_timeout``).
+    ``|atan a|`` are within the follower's tolerances, which starts ``follow``. **(choice)**
+    The prior put the structure δh ahead of the start point, well inside the front region's
+    reach: if the vehicle has crept δh beyond the start point and still sees nothing, the
+    structure is not where the prior says (the narrow tip of a section, a shifted prior), and
+    ``follow`` begins on the planned path (``path_start``, reason ``not_found``; see below)
+    instead of creeping on into open water. After ``executor.approach_timeout_s`` the loop
+    is skipped (``approach_timeout``).
 ``follow``
     The horizontal follower (§4.1) with depth hold at the loop's depth. Loop closure is
     decided from the navigation estimate, relative to the *estimated position where
@@ -48,10 +53,17 @@ Coverage missions (``type: coverage``), states and rules:
     estimated position is within ``closure_radius_m`` of the path's last point (after (1) with
     half the fraction and (2)), or until the follower gives up its recovery circle (the
     profile ended). A loop not finished within ``executor.loop_timeout_s`` (or
-    ``timeout_factor`` × its planned duration, if longer) is abandoned (``loop_timeout``); a
-    closed loop whose profile is lost for good is abandoned (``profile_lost``). From an
+    ``timeout_factor`` × its planned duration, if longer) is abandoned (``loop_timeout``).
+    **(choice)** When the follower's recovery circle gives up (``profile_lost``) on a closed
+    loop, the vehicle flies the loop's planned path (behaviour ``path``, ``path_start``):
+    towards the point ``waypoint_slow_radius_m`` ahead of its projection on the path, at the
+    sway speed and depth hold, facing the structure (the path's direction less 90°), until
+    the front region sees a frontal profile within δh + ``approach_engage_margin_m``
+    (``path_end``), when the follower takes over again. The prior is the one map of the
+    whole loop the vehicle has; the loop's closure rules go on counting meanwhile. From an
     abandoned loop the vehicle first returns to the loop's end along its planned path
-    (``way_back``), since the next transit was planned from there.
+    (``way_back``), since the next transit, or the ascent after the last loop, was planned
+    from there.
 ``surface``
     After the last loop, rise vertically at transit speed holding the heading until the
     estimated depth is shallower than ``executor.surface_depth_m``, then ``done``. While a
@@ -121,6 +133,8 @@ class Undetected:
     n: int = 0
     t_newest: float = _NAN
     detected: bool = False
+    d_near: float = _NAN
+    extent: float = 0.0
 
 
 UNDETECTED = Undetected()
@@ -280,8 +294,11 @@ class CoverageExecutor(Executor):
         self.planned_loops = len(plan.loops)
         hc = mission.control.horizontal
         self.follower = HorizontalFollower(hc, offset_m=mission.offset_m)
+        self._path_recovery = hc.recovery == "path"
         self.loop_index = 0
         self._surface_heading = plan.loops[0].start_heading_rad
+        self._way_up = np.empty((0, 3))
+        self._tracking = False
         self._begin_transit(0, 0.0, first=True)
 
     # -- transit / dive -------------------------------------------------------------------
@@ -395,6 +412,13 @@ class CoverageExecutor(Executor):
             self.d_est_m = self.e_hf_m = self.slope_rad = _NAN
             return self._merge(Setpoint(0.0, 0.0, w, r, "approach"))
         if not front.detected:
+            crept = math.hypot(float(eta[0]) - loop.start[0], float(eta[1]) - loop.start[1])
+            if t >= self._t_blind and crept > self.follower.offset_m:
+                # the structure is not where the prior puts it (δh ahead of the start point,
+                # well inside the front region's reach): crept δh farther, the vehicle goes
+                # along the planned path until the sonar finds the profile
+                self._begin_follow(t, eta, reason="not_found")
+                return self._follow(t, dt, eta, est)
             r = heading_rate(loop.start_heading_rad, float(eta[3]), self._heading_kp, self._r_max)
             self.d_est_m = self.e_hf_m = self.slope_rad = _NAN
             u = self.cfg.approach_speed_mps if t >= self._t_blind else 0.0
@@ -408,10 +432,13 @@ class CoverageExecutor(Executor):
         return self._merge(Setpoint(u, 0.0, w, r, "approach"))
 
     # -- follow ---------------------------------------------------------------------------
-    def _begin_follow(self, t: float, eta: np.ndarray) -> None:
+    def _begin_follow(self, t: float, eta: np.ndarray, reason: str = "") -> None:
         self._set_state("follow", t, loop=self.loop_index)
         self.behaviour = "follow"
         self._t_loop = t
+        loop = self.plan.loops[self.loop_index]
+        self._path_line = shapely.LineString(np.asarray(loop.path, dtype=float))
+        self._tracking = False
         # plain floats: the closure test runs every step
         self._p0 = (float(eta[0]), float(eta[1]))
         psi0 = float(eta[3])
@@ -427,6 +454,54 @@ class CoverageExecutor(Executor):
                 },
             )
         )
+        if reason:
+            self._begin_tracking(reason)
+
+    def _begin_tracking(self, reason: str) -> None:
+        """Fly the loop's planned path until the sonar finds the profile again."""
+        self._tracking = True
+        self.follower.reset()
+        self.events.append(("path_start", {"loop": self.loop_index, "reason": reason}))
+
+    def _track_path(self, loop: Loop, eta: np.ndarray, front: Any, w: float) -> np.ndarray | None:
+        """Along the loop's planned path (Ω off the prior) facing the structure, at the sway
+        speed, until the front region sees a frontal profile within δh + the engage margin:
+        then the follower takes over again (``path_end``)."""
+        f = self.follower
+        if f.frontal(front) and float(front.d) < f.offset_m + self.cfg.approach_engage_margin_m:
+            self._tracking = False
+            f.reset()
+            self.events.append(("path_end", {"loop": self.loop_index, "d_m": round(front.d, 3)}))
+            return None
+        line = self._path_line
+        here = shapely.Point(float(eta[0]), float(eta[1]))
+        s0 = line.project(here)
+        look = self.cfg.waypoint_slow_radius_m
+        s1 = s0 + look
+        if loop.closed:
+            s1 %= line.length
+        a = line.interpolate(s0)
+        ahead = s0 + 0.5
+        if loop.closed:
+            ahead %= line.length
+        else:
+            a = line.interpolate(min(s0, line.length - 0.5))
+            ahead = min(ahead, line.length)
+        b = line.interpolate(ahead)
+        track = math.atan2(b.y - a.y, b.x - a.x)
+        target = line.interpolate(s1)
+        sp = goto_setpoint(
+            (float(eta[0]), float(eta[1]), float(eta[2]), float(eta[3])),
+            (target.x, target.y, loop.depth_m),
+            self.mission.control.horizontal.sway_speed_mps,
+            # facing the structure: it lies to the left of the track
+            track - 0.5 * math.pi,
+            self._heading_kp,
+            self._r_max,
+            look,
+        )
+        self.behaviour = "path"
+        return self._merge(Setpoint(sp.u, sp.v, _NAN, sp.r, "path"), Setpoint(w=w, source="depth"))
 
     def _begin_lap(self, t: float) -> None:
         self._travelled = 0.0
@@ -488,15 +563,28 @@ class CoverageExecutor(Executor):
                 )
                 self.completed_loops += 1
                 self._next_loop(t)
-            else:
-                self.events.append(("profile_lost", {"loop": self.loop_index}))
-                self._next_loop(t, way_back=self._way_back(loop, eta))
-            return np.zeros(4)
+                return np.zeros(4)
+            # the recovery circle did not find the profile again: back to the loop's path
+            self.events.append(("profile_lost", {"loop": self.loop_index}))
+            self._begin_tracking("profile_lost")
         front = est.get("front", UNDETECTED)
         right = est.get("right", UNDETECTED)
+        w = self.depth_hold.step(loop.depth_m, float(eta[2]), dt)
+        if self._tracking:
+            self.offset_m = self.follower.offset_m
+            self.d_est_m = self.e_hf_m = self.slope_rad = _NAN
+            out = self._track_path(loop, eta, front, w)
+            if out is not None:
+                return out
         sp = self.follower.step(front, right, float(eta[3]), dt, t)
         self.events.extend(self.follower.events)
         self.follower.events.clear()
+        if self.follower.mode == RECOVERY and self._path_recovery:
+            # the profile is lost: the planned path, not the circle (control.horizontal.recovery)
+            self._begin_tracking("recovery")
+            out = self._track_path(loop, eta, front, w)
+            if out is not None:  # (None only if the front were frontal: it is not)
+                return out
         self.behaviour = self.follower.mode
         self.offset_m = self.follower.offset_m
         if self.follower.mode == RECOVERY or not front.detected:
@@ -505,7 +593,6 @@ class CoverageExecutor(Executor):
             self.d_est_m = float(front.d)
             self.e_hf_m = self.follower.offset_m - float(front.d)
             self.slope_rad = math.atan(float(front.a))
-        w = self.depth_hold.step(loop.depth_m, float(eta[2]), dt)
         return self._merge(sp, Setpoint(w=w, source="depth"))
 
     def _loop_timeout(self, loop: Loop) -> float:
@@ -539,6 +626,32 @@ class CoverageExecutor(Executor):
             self.behaviour = "surface"
             self.loop_index = -1
             self._clear_following()
+            # the ascent, like the next transit, was planned from the loop's end: an
+            # abandoned last loop goes back there along its path first
+            self._way_up = way_back if way_back is not None else np.empty((0, 3))
+            if len(self._way_up):
+                self.events.append(("way_back", {"waypoints": len(self._way_up)}))
+
+    def _way_back_to_end(self, eta: np.ndarray) -> np.ndarray | None:
+        """The setpoint along the remaining way-back waypoints before the ascent, or None
+        when they are done."""
+        while len(self._way_up):
+            target = self._way_up[0]
+            if np.linalg.norm(target - eta[:3]) > self.cfg.waypoint_tolerance_m:
+                psi = self._surface_heading
+                sp = goto_setpoint(
+                    (float(eta[0]), float(eta[1]), float(eta[2]), float(eta[3])),
+                    (float(target[0]), float(target[1]), float(target[2])),
+                    self._speed,
+                    psi,
+                    self._heading_kp,
+                    self._r_max,
+                    self.cfg.waypoint_slow_radius_m,
+                )
+                self.behaviour = "transit"
+                return self._merge(sp)
+            self._way_up = self._way_up[1:]
+        return None
 
     def _step(self, t: float, dt: float, eta: np.ndarray, estimates: dict[str, Any]) -> np.ndarray:
         st = self.state
@@ -548,6 +661,10 @@ class CoverageExecutor(Executor):
             return self._approach(t, dt, eta, estimates)
         if st == "follow":
             return self._follow(t, dt, eta, estimates)
+        if st == "surface":
+            sp = self._way_back_to_end(eta)
+            if sp is not None:
+                return sp
         return self._surface(eta, dt, estimates)
 
 

@@ -189,7 +189,8 @@ def _headline(log_path: Path) -> dict[str, Any]:
         "est_rms_m": ee["rms"],
         "est_p95_m": ee["p95"],
         "est_max_m": ee["max"],
-        "recovery_s": float(beh.get("recovery", 0.0)),
+        # lost profiles: the recovery circle, or the planned path flown instead of it
+        "recovery_s": float(beh.get("recovery", 0.0) + beh.get("path", 0.0)),
         "profile_lost_s": doc["profile_lost_s"],
         "time_per_behaviour_s": json.dumps({k: round(v, 3) for k, v in beh.items()}),
     }

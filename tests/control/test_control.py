@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -479,3 +480,34 @@ def test_cross_track_hold_sign_and_flipped_heading():
     # a line heading east: north of it is port of the line
     east = CrossTrackHold(0.3, 0.0, 0.2, (0.0, 0.0), 0.5 * math.pi)
     assert east.error(1.0, 7.0) == pytest.approx(-1.0)
+
+
+def test_surge_keeps_a_protrusion_at_the_offset_less_the_tolerance():
+    """The line fit over a ragged face reads 5 m while a protrusion is at 3.5 m: the surge
+    regulates the nearest evidence to δh − the distance tolerance (backs off); evidence
+    within the tolerance of the fit changes nothing."""
+    cfg = HorizontalConfig(offset_m=5.0)
+    plain = HorizontalFollower(cfg).regulate(Est(d=5.0), 0.1)
+    assert plain[0] == pytest.approx(0.0) and plain[2]
+    near_ok = HorizontalFollower(cfg).regulate(Est(d=5.0, d_near=4.6), 0.1)
+    assert near_ok == plain
+    f = HorizontalFollower(cfg)
+    u, _, ok = f.regulate(Est(d=5.0, d_near=3.9), 0.1)
+    # regulated on 3.9 + 0.5 = 4.4 m: 0.6 m too close, surge back, no sway
+    assert f.e_hf == pytest.approx(0.6)
+    assert u == pytest.approx(-cfg.surge_kp * 0.6 - cfg.surge_ki * 0.06, rel=1e-6)
+    assert not ok
+
+
+def test_turn90_needs_a_wall_not_a_protrusion():
+    """A right detection spanning 0.4 m along the hull (a pile, a boulder) at 3 m < δh
+    fires no turn; the same at 1.2 m of extent does (wall_min_extent_m = 1 m)."""
+    cfg = HorizontalConfig(offset_m=5.0)
+    f = HorizontalFollower(cfg)
+    f.step(Est(d=5.0), Est(d=3.0, extent=0.4), 0.0, 0.1, 0.0)
+    assert f.mode == FOLLOW and not f.events
+    f.step(Est(d=5.0), Est(d=3.0, extent=1.2), 0.0, 0.1, 0.1)
+    assert f.mode == TURN90
+    g = HorizontalFollower(replace(cfg, wall_min_extent_m=0.0))  # the paper's rule
+    g.step(Est(d=5.0), Est(d=3.0, extent=0.4), 0.0, 0.1, 0.0)
+    assert g.mode == TURN90

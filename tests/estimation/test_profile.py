@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -220,3 +221,24 @@ def test_nearest_surface_filter_drops_a_hidden_underside_not_the_surface():
     front = _Cells(_ledge_top_cells()[:, [2, 0, 1]])  # the same cells ahead, along y
     est = ProfileEstimator("horizontal", 2.0, VEH, EST).update(front, eta, 0.0)["front"]
     assert est.n == 2 * 15 + 1 and est.d > 2.6, est  # y ∈ ±1.5 m: 15 cells per layer
+
+
+def test_nearest_evidence_and_extent_of_a_ragged_face():
+    """A wall at 5 m with a 0.6 m wide block sticking out to 3.5 m: the line fit still reads
+    about the wall, d_near reads the block (its cells are > 10 % of the region's), and the
+    extent is the span of the cells along the profile."""
+    wall = box((1.0, 60.0, 40.0), (5.5, 0.0, 0.0))
+    block = box((1.5, 0.6, 40.0), (4.25, -0.2, 0.0))
+    world = World(trimesh.util.concatenate([wall, block]), None)
+    pose = np.zeros(4)
+    lmap = map_static(world, pose, 24.0)
+    est = ProfileEstimator("horizontal", 5.0, VEH, EST).update(lmap, pose, 0.0)
+    front = est["front"]
+    assert front.detected
+    assert 4.2 < front.d < 5.2
+    assert front.d_near == pytest.approx(3.5, abs=0.2)
+    lo, hi = regions("horizontal", VEH, 5.0, EST)["front"]
+    assert front.extent == pytest.approx(hi[1] - lo[1], abs=0.35)  # the wall spans it
+    # the percentile is a mission key: 0 is the nearest cell, 50 the median
+    med = ProfileEstimator("horizontal", 5.0, VEH, replace(EST, near_percentile=50.0))
+    assert med.update(lmap, pose, 0.0)["front"].d_near == pytest.approx(5.0, abs=0.2)

@@ -246,3 +246,75 @@ def test_abandoned_loop_returns_along_its_path_before_the_transit():
     # the shorter way: a third of the circle, not two thirds
     arc = np.hypot(*np.diff(back[:, :2], axis=0).T).sum()
     assert arc == pytest.approx(loop.length_m / 3, rel=0.05)
+
+
+def test_lost_profile_flies_the_planned_path_until_it_is_found_again():
+    """The recovery circle gave up (follower.lost): instead of abandoning the loop, the
+    vehicle flies the loop's path facing the structure at the sway speed, and hands back
+    to the follower when the sonar sees a frontal profile within δh + the engage margin."""
+    m = _circle_mission()
+    ex = CoverageExecutor(m)
+    t = _start_following(ex)
+    loop = m.plan.loops[0]
+    eta = np.array([loop.start[0], loop.start[1], 10.0, loop.start_heading_rad])
+    ex.follower.lost = True
+    nu = ex.step(t + 1.0, 0.1, eta, {"front": Est(detected=False), "right": Est(detected=False)})
+    kinds = [k for k, _ in ex.events]
+    assert "profile_lost" in kinds and "path_start" in kinds
+    assert ex.state == "follow" and ex.behaviour == "path"
+    # on the path at its start, facing north: the path runs east (to starboard)
+    vy = m.control.horizontal.sway_speed_mps
+    assert nu[1] == pytest.approx(vy, abs=0.02)
+    assert abs(nu[0]) < 0.05
+    ex.events.clear()
+    # a pose 1 m outside the path and 30° off: pulled back onto it and turned to face in
+    eta2 = np.array([loop.start[0] - 1.0, loop.start[1], 10.0, loop.start_heading_rad + 0.5])
+    nu = ex.step(t + 1.1, 0.1, eta2, {"front": Est(detected=False), "right": Est(detected=False)})
+    north = nu[0] * math.cos(eta2[3]) - nu[1] * math.sin(eta2[3])
+    assert north > 0.05 and nu[3] < 0.0
+    # the profile is seen again at δh: following resumes
+    ex.step(t + 1.2, 0.1, eta, {"front": Est(d=5.2), "right": Est(detected=False)})
+    assert [k for k, _ in ex.events][-1] == "path_end"
+    assert ex.behaviour == "follow" and ex.state == "follow"
+
+
+def test_blind_approach_goes_along_the_path_once_past_where_the_prior_put_the_profile():
+    """At the start point nothing is seen after the wait sweeps: the vehicle creeps on, and
+    once it has crept δh (the structure should have been δh ahead, well inside the front
+    region's reach) it flies the planned path instead of creeping to the timeout."""
+    m = _circle_mission()
+    ex = CoverageExecutor(m)
+    loop = m.plan.loops[0]
+    eta = np.array([loop.start[0], loop.start[1], 10.0, loop.start_heading_rad])
+    ex.step(50.0, 0.1, eta, {})
+    assert ex.state == "approach"
+    t = 50.0 + m.executor.approach_wait_sweeps * m.sonar.sector_period_s + 0.1
+    crept = eta + np.array([4.9, 0.0, 0.0, 0.0])  # north, towards the structure
+    nu = ex.step(t, 0.1, crept, {})
+    assert ex.state == "approach" and nu[0] == pytest.approx(m.executor.approach_speed_mps)
+    ex.step(t + 0.1, 0.1, eta + np.array([5.1, 0.0, 0.0, 0.0]), {})
+    starts = [d for k, d in ex.events if k == "path_start"]
+    assert starts == [{"loop": 0, "reason": "not_found"}]
+    assert ex.state == "follow" and ex.behaviour == "path"
+
+
+def test_abandoned_last_loop_goes_back_to_its_end_before_the_ascent():
+    """The ascent was planned from the loop's end, like a transit: an abandoned last loop
+    returns along its path first (no vertical rise from wherever it was abandoned)."""
+    m = _circle_mission(loop_timeout_s=10.0, timeout_factor=1.0)
+    loop = m.plan.loops[0]
+    ex = CoverageExecutor(m)
+    t0 = _start_following(ex)
+    here = loop.path[len(loop.path) // 3]
+    eta = np.array([here[0], here[1], 10.0, 0.0])
+    planned = loop.length_m / m.control.horizontal.sway_speed_mps
+    ex.step(t0 + 1.1 * planned, 0.1, eta, {"front": Est(), "right": Est(detected=False)})
+    assert ex.state == "surface"
+    assert [k for k, _ in ex.events].count("way_back") == 1
+    nu = ex.step(t0 + 1.1 * planned + 0.1, 0.1, eta, {})
+    assert ex.behaviour == "transit" and abs(nu[2]) < 1e-6  # along the path, not up
+    way = ex._way_up.copy()
+    assert np.hypot(*(way[-1, :2] - loop.path[-1])) < 1e-6  # ends at the loop's end
+    for wp in way:  # the vehicle passes the waypoints in turn
+        nu = ex.step(t0 + 1.1 * planned + 0.2, 0.1, np.append(wp, 0.0), {})
+    assert ex.behaviour == "surface" and nu[2] < 0.0
