@@ -44,11 +44,11 @@ def estimate(
     t_newest: float = 0.0,
     detected: bool = True,
     d_near: float = math.nan,
-    extent: float = 10.0,
+    span: float = 1.0,
 ) -> ProfileEstimate:
     """A profile estimate: slope ``a``, intercept ``b`` [m], d̂ ``d`` [m], ``n`` cells, the
-    nearest evidence ``d_near`` [m] (NaN: none closer than the fit) and the ``extent`` of
-    the wall seen [m] (default: a long wall)."""
+    nearest evidence ``d_near`` [m] (NaN: none closer than the fit) and the ``span`` of
+    the region the wall covers (default: all of it)."""
     return ProfileEstimate(
         region=region,
         t=t,
@@ -59,7 +59,7 @@ def estimate(
         t_newest=t_newest,
         detected=detected,
         d_near=d_near,
-        extent=extent,
+        span=span,
     )
 
 

@@ -68,13 +68,15 @@ class HorizontalConfig:
         "runs without a plan and for comparison)",
         choices=("path", "circle"),
     )
-    wall_min_extent_m: float = field(
-        1.0,
-        doc="a region's cells must span at least this much along the profile to count as a "
-        "wall: ahead, to follow; to starboard, to turn 90° at. A protrusion of a ragged face, "
-        "a pile or a boulder a few decimetres across is no profile and no concave corner; 0 "
-        "takes any detection (the paper's rule)",
+    wall_min_span: float = field(
+        0.5,
+        doc="a region's cells must span at least this share of its length along the profile to "
+        "count as a wall: ahead, to follow; to starboard, to turn 90° at (the regions are "
+        "sized from the hull: 3 m ahead and 3.5 m to starboard at the defaults, so half is "
+        "1.5 and 1.75 m). A protrusion of a ragged face, a pile or a boulder a few decimetres "
+        "across is no profile and no concave corner; 0 takes any detection (the paper's rule)",
         ge=0.0,
+        le=1.0,
     )
 
 

@@ -9,8 +9,8 @@ Rules, in the order they are checked each step:
    plus 90°. This moves the front region to where the right region was (concave corners).
    With ``turn_lead_s`` > 0 the turn fires earlier, at δh + ``turn_lead_s`` × the sway
    speed commanded, by the distance the vehicle coasts while it stops.
-   **(choice)** The right region's cells must span at least ``wall_min_extent_m`` along
-   the hull: a protrusion of a ragged face, a pile or a boulder a few decimetres across is
+   **(choice)** The right region's cells must span at least ``wall_min_span`` of its length
+   along the hull: a protrusion of a ragged face, a pile or a boulder a few decimetres across is
    no concave corner, and turning 90° at it points the vehicle into open water.
    A right-region fit ``y = a·x + b`` steeper than ``lost_slope_deg`` does not count: it is
    the wall *ahead* seen edge-on (when δh is small next to the hull, as in a 1.5 m pool
@@ -85,7 +85,7 @@ class EstimateLike(Protocol):
     detected: bool
     t_newest: float
     d_near: float
-    extent: float
+    span: float
 
 
 class HorizontalFollower:
@@ -155,11 +155,11 @@ class HorizontalFollower:
 
     def frontal(self, front: EstimateLike) -> bool:
         """The front region holds a frontal profile: detected, not steeper than allowed and
-        spanning at least ``wall_min_extent_m``."""
+        spanning at least ``wall_min_span`` of the region."""
         return (
             bool(front.detected)
             and abs(front.a) <= self._lost_slope
-            and front.extent >= self.cfg.wall_min_extent_m
+            and front.span >= self.cfg.wall_min_span
         )
 
     def lateral(self, right: EstimateLike) -> bool:
@@ -170,7 +170,7 @@ class HorizontalFollower:
         return (
             bool(right.detected)
             and abs(right.a) <= self._lost_slope
-            and right.extent >= self.cfg.wall_min_extent_m
+            and right.span >= self.cfg.wall_min_span
         )
 
     def _forget_side(self) -> None:

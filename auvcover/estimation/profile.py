@@ -93,9 +93,9 @@ class ProfileEstimate:
     d_near : float
         The region's nearest evidence: the ``near_percentile`` of its cells' distances along
         the normal axis [m] (a protrusion the line fit averages out); NaN when not detected.
-    extent : float
-        Span of the cells along the profile (the independent axis u) [m]: how much of a
-        wall the region sees; 0 when not detected.
+    span : float
+        Share (0-1) of the region's length along the profile (its independent axis u) that
+        its cells span: how much of a wall the region sees; 0 when not detected.
     """
 
     region: str
@@ -107,7 +107,7 @@ class ProfileEstimate:
     t_newest: float
     detected: bool
     d_near: float = math.nan
-    extent: float = 0.0
+    span: float = 0.0
 
 
 def fit_line(u: np.ndarray, v: np.ndarray) -> tuple[float, float]:
@@ -184,6 +184,7 @@ def estimate_region(
     t: float,
     min_points: int,
     near_percentile: float = 10.0,
+    length_u: float = math.inf,
 ) -> ProfileEstimate:
     """Fit one region's points (body frame, already inside its box).
 
@@ -201,6 +202,8 @@ def estimate_region(
         Cells needed to detect a profile.
     near_percentile : float
         Percentile of the cells' normal-axis distances reported as ``d_near``.
+    length_u : float
+        The region's length along the profile [m] (``span`` is relative to it).
     """
     iu, iv, sign = REGION_AXES[region]
     n = len(pts)
@@ -214,7 +217,7 @@ def estimate_region(
     u0 = min(max(0.0, u_lo), u_hi)
     d_near = nearest_distance(sign * pts[:, iv], near_percentile)
     return ProfileEstimate(
-        region, t, a, b, sign * (a * u0 + b), n, t_newest, True, d_near, u_hi - u_lo
+        region, t, a, b, sign * (a * u0 + b), n, t_newest, True, d_near, (u_hi - u_lo) / length_u
     )
 
 
@@ -239,10 +242,11 @@ def _estimate_from_sums(
     min_points: int,
     u_span: tuple[float, float],
     d_near: float,
+    length_u: float,
 ) -> ProfileEstimate:
     """:func:`estimate_region` from the moment sums [x y z xx yy zz xy xz yz n] of its
-    points, the span (min, max) of their independent coordinate and their nearest
-    evidence ``d_near`` [m].
+    points, the span (min, max) of their independent coordinate, their nearest evidence
+    ``d_near`` [m] and the region's length ``length_u`` [m] along that coordinate.
 
     Same corrected least-squares formulas as :func:`fit_line`, evaluated on sums.
     """
@@ -258,7 +262,16 @@ def _estimate_from_sums(
     b = (sv - a * su) / n
     u0 = min(max(0.0, u_span[0]), u_span[1])
     return ProfileEstimate(
-        region, t, a, b, sign * (a * u0 + b), n, t_newest, True, d_near, u_span[1] - u_span[0]
+        region,
+        t,
+        a,
+        b,
+        sign * (a * u0 + b),
+        n,
+        t_newest,
+        True,
+        d_near,
+        (u_span[1] - u_span[0]) / length_u,
     )
 
 
@@ -288,6 +301,8 @@ class ProfileEstimator:
         self._lo, self._hi = los.min(axis=0), his.max(axis=0)
         self._los, self._his = los, his
         self._iu = [REGION_AXES[name][0] for name in self.boxes]
+        #: each region's length along its independent axis [m]
+        self._len_u = [float(his[r, iu] - los[r, iu]) for r, iu in enumerate(self._iu)]
         self._iv = [REGION_AXES[name][1] for name in self.boxes]
         self._sign = [REGION_AXES[name][2] for name in self.boxes]
         self._bounds = np.concatenate([los, -his], axis=1)  # (R, 6): p >= lo and -p >= -hi
@@ -381,7 +396,7 @@ class ProfileEstimator:
                     v = pts[inside[r], self._iv[r]]
                     d_near = nearest_distance(self._sign[r] * v, self.cfg.near_percentile)
                 out[name] = _estimate_from_sums(
-                    name, srow, tn, t, self.cfg.min_points, (u0, u1), d_near
+                    name, srow, tn, t, self.cfg.min_points, (u0, u1), d_near, self._len_u[r]
                 )
         self._t_last = t
         self.last = out

@@ -134,7 +134,7 @@ class Undetected:
     t_newest: float = _NAN
     detected: bool = False
     d_near: float = _NAN
-    extent: float = 0.0
+    span: float = 0.0
 
 
 UNDETECTED = Undetected()

@@ -500,14 +500,14 @@ def test_surge_keeps_a_protrusion_at_the_offset_less_the_tolerance():
 
 
 def test_turn90_needs_a_wall_not_a_protrusion():
-    """A right detection spanning 0.4 m along the hull (a pile, a boulder) at 3 m < δh
-    fires no turn; the same at 1.2 m of extent does (wall_min_extent_m = 1 m)."""
+    """A right detection spanning 0.15 of the region (0.5 m: a pile, a boulder) at 3 m < δh
+    fires no turn; the same over 0.6 of the region does (wall_min_span = 0.5)."""
     cfg = HorizontalConfig(offset_m=5.0)
     f = HorizontalFollower(cfg)
-    f.step(Est(d=5.0), Est(d=3.0, extent=0.4), 0.0, 0.1, 0.0)
+    f.step(Est(d=5.0), Est(d=3.0, span=0.15), 0.0, 0.1, 0.0)
     assert f.mode == FOLLOW and not f.events
-    f.step(Est(d=5.0), Est(d=3.0, extent=1.2), 0.0, 0.1, 0.1)
+    f.step(Est(d=5.0), Est(d=3.0, span=0.6), 0.0, 0.1, 0.1)
     assert f.mode == TURN90
-    g = HorizontalFollower(replace(cfg, wall_min_extent_m=0.0))  # the paper's rule
-    g.step(Est(d=5.0), Est(d=3.0, extent=0.4), 0.0, 0.1, 0.0)
+    g = HorizontalFollower(replace(cfg, wall_min_span=0.0))  # the paper's rule
+    g.step(Est(d=5.0), Est(d=3.0, span=0.15), 0.0, 0.1, 0.0)
     assert g.mode == TURN90

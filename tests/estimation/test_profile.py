@@ -223,10 +223,10 @@ def test_nearest_surface_filter_drops_a_hidden_underside_not_the_surface():
     assert est.n == 2 * 15 + 1 and est.d > 2.6, est  # y ∈ ±1.5 m: 15 cells per layer
 
 
-def test_nearest_evidence_and_extent_of_a_ragged_face():
+def test_nearest_evidence_and_span_of_a_ragged_face():
     """A wall at 5 m with a 0.6 m wide block sticking out to 3.5 m: the line fit still reads
     about the wall, d_near reads the block (its cells are > 10 % of the region's), and the
-    extent is the span of the cells along the profile."""
+    span is the share of the region's length along the profile that the cells cover."""
     wall = box((1.0, 60.0, 40.0), (5.5, 0.0, 0.0))
     block = box((1.5, 0.6, 40.0), (4.25, -0.2, 0.0))
     world = World(trimesh.util.concatenate([wall, block]), None)
@@ -237,8 +237,13 @@ def test_nearest_evidence_and_extent_of_a_ragged_face():
     assert front.detected
     assert 4.2 < front.d < 5.2
     assert front.d_near == pytest.approx(3.5, abs=0.2)
-    lo, hi = regions("horizontal", VEH, 5.0, EST)["front"]
-    assert front.extent == pytest.approx(hi[1] - lo[1], abs=0.35)  # the wall spans it
+    assert front.span == pytest.approx(1.0, abs=0.12)  # the wall spans the region
+    # a 0.6 m pile alone at 3.5 m spans a fifth of the 3 m region
+    pile = World(box((1.5, 0.6, 40.0), (4.25, -0.2, 0.0)), None)
+    alone = ProfileEstimator("horizontal", 5.0, VEH, EST).update(
+        map_static(pile, pose, 24.0), pose, 0.0
+    )["front"]
+    assert alone.detected and 0.1 < alone.span < 0.3
     # the percentile is a mission key: 0 is the nearest cell, 50 the median
     med = ProfileEstimator("horizontal", 5.0, VEH, replace(EST, near_percentile=50.0))
     assert med.update(lmap, pose, 0.0)["front"].d_near == pytest.approx(5.0, abs=0.2)
