@@ -77,6 +77,14 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=None, help="default: all cores")
     ap.add_argument("--no-missions", action="store_true", help="generated worlds only")
     ap.add_argument("-o", "--output", default=None, help="campaign folder (kept, resumable)")
+    ap.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=V",
+        help="a mission value for every run, e.g. control.horizontal.recovery=circle "
+        "(repeatable; compare a rule's effect on the same worlds)",
+    )
     args = ap.parse_args()
     first = 100 if args.held_out else 0
     n_worlds, seeds = (2, "0") if args.quick else (50, "0-3")
@@ -91,7 +99,7 @@ def main() -> None:
         missions,
         worlds,
         seeds=seeds,
-        sets=[],
+        sets=list(args.set),
         plan_sets=[f"offset_m={args.omegas}"] if worlds else [],
         duration_s=None,
         out_dir=out,

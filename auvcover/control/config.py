@@ -70,11 +70,11 @@ class HorizontalConfig:
     )
     wall_min_span: float = field(
         0.5,
-        doc="a region's cells must span at least this share of its length along the profile to "
-        "count as a wall: ahead, to follow; to starboard, to turn 90° at (the regions are "
-        "sized from the hull: 3 m ahead and 3.5 m to starboard at the defaults, so half is "
-        "1.5 and 1.75 m). A protrusion of a ragged face, a pile or a boulder a few decimetres "
-        "across is no profile and no concave corner; 0 takes any detection (the paper's rule)",
+        doc="the front region's cells must span at least this share of its width to count as "
+        "a profile to follow (the region is the hull's width plus twice lateral_margin_m: 3 m "
+        "at the defaults, so half is 1.5 m); a pile, a boulder or one protrusion a few "
+        "decimetres across is no profile, and the vehicle flies its recovery instead of "
+        "orbiting it; 0 takes any detection (the paper's rule)",
         ge=0.0,
         le=1.0,
     )

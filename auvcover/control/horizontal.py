@@ -9,9 +9,6 @@ Rules, in the order they are checked each step:
    plus 90°. This moves the front region to where the right region was (concave corners).
    With ``turn_lead_s`` > 0 the turn fires earlier, at δh + ``turn_lead_s`` × the sway
    speed commanded, by the distance the vehicle coasts while it stops.
-   **(choice)** The right region's cells must span at least ``wall_min_span`` of its length
-   along the hull: a protrusion of a ragged face, a pile or a boulder a few decimetres across is
-   no concave corner, and turning 90° at it points the vehicle into open water.
    A right-region fit ``y = a·x + b`` steeper than ``lost_slope_deg`` does not count: it is
    the wall *ahead* seen edge-on (when δh is small next to the hull, as in a 1.5 m pool
    run, the front wall's cells reach into the right region), not a wall to starboard.
@@ -29,7 +26,10 @@ Rules, in the order they are checked each step:
    below, remembered through a 60° yaw, triggered two needless turns).
 2. **Recovery** (``recovery``): if the *front* region does not detect a profile, or its fit
    is steeper than ``lost_slope_deg`` (|atan a| — at a convex 90° corner the wall ends and the
-   region sees the next face edge-on, which is no frontal profile), the vehicle
+   region sees the next face edge-on, which is no frontal profile), **(choice)** or its cells
+   span less than ``wall_min_span`` of the region's width (a pile, a boulder or one
+   protrusion a few decimetres across is no profile to follow: held at δh, the vehicle
+   orbits it), the vehicle
    traces a circle of radius δh around the point δh ahead, with its surge axis pointing at the
    centre: sway ``+Vy`` to starboard with yaw rate ``r = −Vy/δh`` (counter-clockwise seen
    from above, the turn that wraps a convex corner when the structure is on the left of the
@@ -167,11 +167,7 @@ class HorizontalFollower:
         not steeper than ``lost_slope_deg``. A steeper fit is the front profile's end seen
         edge-on (cells of the wall ahead that fall in the right region when δh is small
         next to the hull), not a wall to the right: it must not trigger the 90° turn."""
-        return (
-            bool(right.detected)
-            and abs(right.a) <= self._lost_slope
-            and right.span >= self.cfg.wall_min_span
-        )
+        return bool(right.detected) and abs(right.a) <= self._lost_slope
 
     def _forget_side(self) -> None:
         self._side_d = math.nan  # the remembered side wall's distance, swayed since

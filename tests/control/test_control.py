@@ -499,15 +499,18 @@ def test_surge_keeps_a_protrusion_at_the_offset_less_the_tolerance():
     assert not ok
 
 
-def test_turn90_needs_a_wall_not_a_protrusion():
-    """A right detection spanning 0.15 of the region (0.5 m: a pile, a boulder) at 3 m < δh
-    fires no turn; the same over 0.6 of the region does (wall_min_span = 0.5)."""
+def test_a_profile_to_follow_must_span_half_the_front_region():
+    """A front detection over 0.2 of the region (0.6 m of a 3 m region: a pile) at δh is no
+    profile to follow: the follower recovers; over 0.6 of it, it follows; with
+    wall_min_span = 0 (the paper's rule) the pile is followed."""
     cfg = HorizontalConfig(offset_m=5.0)
     f = HorizontalFollower(cfg)
-    f.step(Est(d=5.0), Est(d=3.0, span=0.15), 0.0, 0.1, 0.0)
-    assert f.mode == FOLLOW and not f.events
-    f.step(Est(d=5.0), Est(d=3.0, span=0.6), 0.0, 0.1, 0.1)
-    assert f.mode == TURN90
-    g = HorizontalFollower(replace(cfg, wall_min_span=0.0))  # the paper's rule
-    g.step(Est(d=5.0), Est(d=3.0, span=0.15), 0.0, 0.1, 0.0)
-    assert g.mode == TURN90
+    f.step(Est(d=5.0, span=0.2), NONE, 0.0, 0.1, 0.0)
+    assert f.mode == RECOVERY
+    assert f.events[-1] == ("recovery_start", {"reason": "not_frontal"})
+    g = HorizontalFollower(cfg)
+    g.step(Est(d=5.0, span=0.6), NONE, 0.0, 0.1, 0.0)
+    assert g.mode == FOLLOW
+    h = HorizontalFollower(replace(cfg, wall_min_span=0.0))
+    h.step(Est(d=5.0, span=0.2), NONE, 0.0, 0.1, 0.0)
+    assert h.mode == FOLLOW
