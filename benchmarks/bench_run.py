@@ -1,9 +1,9 @@
-"""Benchmark of `auvcover run` on the seamount demo mission (issue 4).
+"""Benchmark of `auvcover run` on the seamount demo mission (issues 4, 16).
 
 Run:  /work/venv/bin/python benchmarks/bench_run.py [--seed N] [--laps K]
 
 Prints the four figures of the issue: real-time factor (target ≥ 500×), log size per
-simulated hour (target ≤ 20 MB), peak memory (resident set, target ≤ 500 MB) and wall time,
+simulated hour (target ≤ 10 MB), peak memory (resident set, target ≤ 200 MB) and wall time,
 plus a breakdown of the loop by component from cProfile with --profile.
 """
 
@@ -18,7 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from auvcover.mission.schema import load_mission
+from auvcover.mission.schema import apply_overrides, load_mission
 from auvcover.online import run
 from auvcover.recording import Recorder
 
@@ -31,18 +31,24 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--laps", type=int, default=1, help="laps per loop (longer runs)")
     ap.add_argument("--profile", action="store_true", help="print the top functions by own time")
+    ap.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="mission override"
+    )
     args = ap.parse_args()
     m = load_mission(args.mission)
+    if args.set:
+        m = apply_overrides(m, args.set)[0]
     m = dataclasses.replace(m, executor=dataclasses.replace(m.executor, laps=args.laps))
     with tempfile.TemporaryDirectory() as tmp:
         log = Path(tmp) / "bench.mcap"
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         if args.profile:
             prof = cProfile.Profile()
             res = prof.runcall(run, m, Recorder(log), seed=args.seed)
         else:
             res = run(m, Recorder(log), seed=args.seed)
         wall = time.perf_counter() - t0
+        cpu = time.process_time() - c0
         size_mb = log.stat().st_size / 1e6
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     hours = res.sim_time_s / 3600.0
@@ -56,12 +62,16 @@ def main() -> None:
     )
     print(f"real-time factor   {res.sim_time_s / wall:.0f}x   (target >= 500x)")
     print(
-        f"log size           {size_mb:.2f} MB = {size_mb / hours:.1f} MB per simulated hour (target <= 20)"
+        f"CPU time           {cpu:.2f} s = {res.sim_time_s / cpu:.0f}x real time on CPU "
+        "(the figure to compare on a shared machine)"
+    )
+    print(
+        f"log size           {size_mb:.2f} MB = {size_mb / hours:.1f} MB per simulated hour (target <= 10)"
     )
     print(
         f"log messages       {res.log_messages} ({res.log_messages / res.sim_time_s:.1f} per simulated s)"
     )
-    print(f"peak memory (RSS)  {peak_mb:.0f} MB   (target <= 500)")
+    print(f"peak memory (RSS)  {peak_mb:.0f} MB   (target <= 200)")
     if args.profile:
         pstats.Stats(prof).sort_stats("tottime").print_stats(15)
 

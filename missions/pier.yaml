@@ -136,8 +136,8 @@ executor:
   transit_face_distance_m: 10.0
   waypoint_slow_radius_m: 2.0
   surface_depth_m: 0.3
-  log_rate_hz: 5.0
-  map_cloud_period_s: 1.0
+  log_rate_hz: 2.0
+  map_cloud_period_s: 5.0
 plan:
   params:
     offset_m: 3.0

@@ -153,8 +153,8 @@ executor:
   approach_depth_tolerance_m: 0.1  # on the ramps 0.1 m of depth moves the profile ~0.1 m: start following at the loop's depth
   approach_wait_sweeps: 1.0
   surface_depth_m: 0.3
-  log_rate_hz: 5.0
-  map_cloud_period_s: 1.0
+  log_rate_hz: 2.0
+  map_cloud_period_s: 5.0
 plan:
   params:
     offset_m: 1.5

@@ -153,8 +153,8 @@ executor:
   approach_depth_tolerance_m: 0.5
   approach_wait_sweeps: 1.0
   surface_depth_m: 0.3
-  log_rate_hz: 5.0
-  map_cloud_period_s: 1.0
+  log_rate_hz: 2.0
+  map_cloud_period_s: 5.0
 plan:
   params:
     offset_m: 5.0

@@ -42,6 +42,14 @@ class MappingConfig:
         doc="how long a fresh tree receives the beams alongside the map tree before replacing it (capped at window_s): right after a replacement the map holds only this much of the past; longer overlaps insert every beam into two trees for longer, the costliest part of mapping (seamount, 5 seeds: max distance error 1.11-1.17 m with 60 s, 1.13-1.22 m with 45 s, 1.13-1.45 m with 30 s, 1.21-1.36 m with 20 s)",
         gt=0.0,
     )
+    misses_to_reach: bool = field(
+        False,
+        doc="a beam without return clears free space only out to the farthest corner of the boxes the map is read in (estimation regions, safety lookahead) instead of the sonar's full range: about 4 % less CPU on the seamount, but cells left uncleared beyond that come into reach as the vehicle moves (seamount seed 0: max distance error 1.28 -> 1.81 m); false clears up to sonar.max_range_m",
+    )
+    roll_in_loops: bool = field(
+        False,
+        doc="coverage missions reset the map at each loop and approach, which bounds it (a loop revisits its own band), so its tree is not replaced within a loop (no second tree fed alongside: ~1 % less CPU, 10 MB less memory on the seamount, the same figures); true replaces it every two windows there too, as a transect always does (window_s, overlap_s)",
+    )
     per_beam_pose: bool = field(
         True,
         doc="place each beam with the navigation pose at its own time (motion correction); false uses the pose of the sub-sector's last beam",

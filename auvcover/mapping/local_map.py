@@ -7,7 +7,8 @@
   the pose of the sub-sector's last beam for all of them, as a scan inserted in one piece
   would). A return marks free cells along the beam and an occupied cell at its end; a beam
   without return clears free space up to the maximum range (``insertPointCloud`` with
-  ``maxrange``). OctoMap's hit/miss probabilities and clamping filter noise and outliers.
+  ``maxrange``), or only as far as the estimation regions reach (``free_range_m``: what
+  lies beyond is never read). OctoMap's hit/miss probabilities and clamping filter noise and outliers.
   The beam geometry is computed in plain floats and OctoMap gets one call per beam (each
   has its own origin and free length), so a sub-sector costs little more than OctoMap's
   own ray traversal.
@@ -27,7 +28,9 @@
   ``overlap_s`` to two windows of beams and memory stays flat on long missions. While two
   trees are fed every beam is traversed twice, the costliest part of mapping: a shorter
   overlap than a window (default 45 s) keeps that to 3/8 of the time instead of half, at
-  the price of a sparser map just after each swap (see ``MappingConfig.overlap_s``). (Deleting far subtrees
+  the price of a sparser map just after each swap (see ``MappingConfig.overlap_s``). A map
+  whose owner resets it often (a coverage mission, at each loop and approach) is not rolled
+  (``rolling=False``): a loop revisits its own band, so the tree is bounded by it. (Deleting far subtrees
   with ``OcTree.deleteNode`` would be the obvious alternative, but in octomap-python 1.10 it
   leaks the deleted nodes, ~0.7 kB per call, measured; dropping a whole tree frees them.)
 """
@@ -91,11 +94,28 @@ class LocalMap:
         Resolution, sensor model probabilities, sub-sector size, local radius.
     max_range_m : float
         The sonar's maximum range [m]; beams without return clear free space this far.
+    free_range_m : float or None
+        Beams without return clear free space only this far [m] (capped at ``max_range_m``;
+        None: ``max_range_m``). Cells farther than any query reaches need not be cleared.
+    rolling : bool
+        Replace the tree every two ``window_s`` (bounded in time). False when the owner
+        resets the map often enough to bound it (a coverage mission, at each loop).
     """
 
-    def __init__(self, cfg: MappingConfig, max_range_m: float) -> None:
+    def __init__(
+        self,
+        cfg: MappingConfig,
+        max_range_m: float,
+        free_range_m: float | None = None,
+        rolling: bool = True,
+    ) -> None:
         self.cfg = cfg
         self.max_range = float(max_range_m)
+        #: how far a beam without return clears free space [m]
+        self.free_range = self.max_range
+        if free_range_m is not None:
+            self.free_range = min(self.max_range, float(free_range_m))
+        self.rolling = bool(rolling)
         self.res = cfg.resolution_m
         self._sub_rad = math.radians(cfg.subsector_deg) - 1e-9
         # a beam that passed within half a cell diagonal of a cell centre may have
@@ -237,11 +257,12 @@ class LocalMap:
             poses = [poses[-1]] * k
         mx, my, mz = self._mount
         res = self.res
-        max_r = self.max_range
+        max_r = self.free_range
         beyond = max_r + res  # misses end just beyond maxrange: OctoMap only clears
         horizontal = plane == "horizontal"
         margin = self.cfg.free_margin_m
-        self._roll_window(t[-1])
+        if self.rolling:
+            self._roll_window(t[-1])
         trees = (self.tree,) if self._next_tree is None else (self.tree, self._next_tree)
         shared = k > 1 and all(q == poses[0] for q in poses)
         ends: list[tuple[float, float, float]] = []

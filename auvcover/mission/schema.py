@@ -111,10 +111,12 @@ class ExecutorConfig:
     )
     surface_depth_m: float = field(0.3, doc="the vehicle has surfaced above this depth", gt=0.0)
     log_rate_hz: float = field(
-        5.0, doc="rate of the telemetry channels (poses, errors, state)", gt=0.0
+        2.0,
+        doc="rate of the telemetry channels (poses, errors, state, setpoint) and of the scored following error",
+        gt=0.0,
     )
     map_cloud_period_s: float = field(
-        1.0, doc="time between occupied-cell point clouds in the log", gt=0.0
+        5.0, doc="time between occupied-cell point clouds in the log", gt=0.0
     )
 
 

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..control.safety import SafetyFilter
 from ..estimation import ProfileEstimator
+from ..estimation.profile import regions
 from ..mapping import LocalMap
 from ..mission.executor import Executor, make_executor
 from ..mission.schema import Mission
@@ -24,6 +25,23 @@ from ..sensors import AltimeterReading, SonarBatch
 from .evidence import EvidenceGatherer
 
 __all__ = ["OnlineStack"]
+
+
+def free_range(mission: Mission, plane: str) -> float:
+    """How far a beam without return need clear free space [m]: from the sonar to the
+    farthest corner of the boxes the map is read in (the estimation regions, the safety
+    filter's hull box plus ``lookahead_m``), plus one cell."""
+    s, v = mission.sonar, mission.vehicle
+    mount = np.array([s.mount_x_m, 0.0, s.mount_z_m])
+    boxes = list(regions(plane, v, mission.offset_m, mission.estimation).values())
+    if mission.safety.enabled:
+        half = 0.5 * np.array([v.length_m, v.width_m, v.height_m]) + mission.safety.lookahead_m
+        boxes.append((-half, half))
+    far = 0.0
+    for lo, hi in boxes:
+        corners = np.array(np.meshgrid(*zip(lo, hi, strict=True))).reshape(3, -1).T
+        far = max(far, float(np.linalg.norm(corners - mount, axis=1).max()))
+    return far + mission.mapping.resolution_m
 
 
 class OnlineStack:
@@ -48,7 +66,14 @@ class OnlineStack:
 
     def __init__(self, mission: Mission, prior_mesh: Any = None):
         self.executor: Executor = make_executor(mission)
-        self.local_map = LocalMap(mission.mapping, max_range_m=mission.sonar.max_range_m)
+        self.local_map = LocalMap(
+            mission.mapping,
+            max_range_m=mission.sonar.max_range_m,
+            free_range_m=free_range(mission, self.executor.plane)
+            if mission.mapping.misses_to_reach
+            else None,
+            rolling=mission.type != "coverage" or mission.mapping.roll_in_loops,
+        )
         self.estimator = ProfileEstimator(
             self.executor.plane, mission.offset_m, mission.vehicle, mission.estimation
         )

@@ -26,7 +26,7 @@ def test_pier_replays_to_the_recorded_setpoints(repo, tmp_path):
     assert not [e for e in log.events if e.kind == "near_miss"]
     assert {"dive", "approach", "follow"} <= set(log.state)  # beams, estimates, followers
     r = replay_log(path)
-    assert r.steps == 600 and len(r.t_s) == 301  # 10 Hz steps; setpoints at 0.1 s, then 5 Hz
+    assert r.steps == 600 and len(r.t_s) == 121  # 10 Hz steps; setpoints at 0.1 s, then 2 Hz
     np.testing.assert_array_equal(r.replayed, r.recorded)
     # the setpoints are the follower's, not a hover: surge, sway and yaw rate all move
     assert (np.ptp(r.recorded, axis=0)[[0, 1, 3]] > 0.05).all()
