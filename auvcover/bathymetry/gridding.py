@@ -11,7 +11,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import Delaunay, QhullError
 
 __all__ = [
     "AxisLattice",
@@ -218,6 +217,8 @@ def triangulate_scattered(
     max_edge_m : float
         The limit used [m].
     """
+    from scipy.spatial import Delaunay, QhullError  # ~0.4 s to import; grids never need it
+
     try:
         tri = Delaunay(xy)
     except QhullError:
