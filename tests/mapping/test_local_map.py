@@ -172,3 +172,37 @@ def test_reset_and_multibeam_ping():
     assert len(lmap.occupied_points()) > 20
     lmap.reset()
     assert len(lmap.occupied_points()) == 0 and lmap.stats()["tree_nodes"] <= 1
+
+
+@pytest.mark.parametrize("free_range_m, cleared", [(None, True), (5.0, False)])
+def test_misses_clear_free_space_only_to_the_free_range(free_range_m, cleared):
+    # a wall 8 m ahead is mapped, then removed: the misses along the same beams clear its
+    # cells when they run to the full 20 m, and leave them when they stop at 5 m
+    sc = SonarConfig(range_noise_m=0.0, outlier_prob=0.0, dropout_prob=0.0)
+    lmap = LocalMap(MappingConfig(), sc.max_range_m, free_range_m=free_range_m)
+    assert lmap.free_range == (sc.max_range_m if free_range_m is None else free_range_m)
+
+    def still(t):
+        return np.zeros(4)
+
+    drive(None, lmap, Sonar(sc, wall_world(8.0), np.random.default_rng(0)), still, 8.0)
+    seen = len(lmap.occupied_points())
+    assert seen > 20
+    gone = wall_world(-60.0)  # out of range behind the sonar: every forward beam misses
+    drive(None, lmap, Sonar(sc, gone, np.random.default_rng(1)), still, 40.0, t0=8.0)
+    left = len(lmap.occupied_points())
+    if cleared:
+        assert left < 0.2 * seen
+    else:
+        assert left == seen
+
+
+@pytest.mark.parametrize("rolling, swaps", [(True, 2), (False, 0)])
+def test_a_map_not_rolled_keeps_one_tree(rolling, swaps):
+    world = wall_world(5.0, length=400.0)
+    sc = SonarConfig()
+    sonar = Sonar(sc, world, np.random.default_rng(0))
+    lmap = LocalMap(MappingConfig(window_s=30.0), sc.max_range_m, rolling=rolling)
+    drive(world, lmap, sonar, lambda t: np.array([0.0, 0.5 * t, 0.0, 0.0]), 150.0)
+    assert lmap.stats()["tree_swaps"] == swaps
+    assert len(lmap.occupied_points()) > 50
