@@ -43,7 +43,6 @@ from os import PathLike
 import numpy as np
 import octomap
 
-from .. import kernels
 from ..errors import OutputError
 from ..fileio import atomic_path
 from ..sensors import SonarBatch
@@ -57,6 +56,33 @@ _SEG_KEEP = 128
 #: below this many occupied labels to check, they are read from the tree (~1.3 µs each)
 #: rather than tested against the beams (~60 µs of numpy overhead per test)
 _CHECK_MIN = 64
+
+
+def _near_segments(p: np.ndarray, o: np.ndarray, e: np.ndarray, radius: float) -> np.ndarray:
+    """(m,) bool: points ``p`` (m, 3) within ``radius`` of any segment ``o``→``e`` (s, 3).
+
+    The squared distance is expanded into matrix products, ``|w|² − 2·s·(w·d) + s²·|d|²``
+    with ``w = p − o``, ``d = e − o`` and the clipped projection ``s`` (few, large numpy
+    operations, in place). Pass local coordinates (tens of metres): the rounding error is
+    then ~1e-13 m², far below the slack of the radius.
+    """
+    d = e - o
+    ll = (d * d).sum(axis=1)
+    np.maximum(ll, 1e-18, out=ll)
+    pd = p @ d.T  # w·d, (m, s)
+    pd -= (o * d).sum(axis=1)
+    ww = p @ o.T  # |w|², (m, s)
+    ww *= -2.0
+    ww += (p * p).sum(axis=1)[:, None]
+    ww += (o * o).sum(axis=1)
+    sp = pd / ll
+    np.maximum(sp, 0.0, out=sp)
+    np.minimum(sp, 1.0, out=sp)
+    pd *= 2.0
+    pd -= sp * ll
+    pd *= sp
+    ww -= pd
+    return (ww <= radius * radius).any(axis=1)
 
 
 class LocalMap:
@@ -387,7 +413,7 @@ class LocalMap:
             chk = np.flatnonzero(chk)
             seg = self._seg[int(v[chk].min()) - self._seg_base : self._seg_len]
             ref = seg[0, :3]
-            near = kernels.near_segments(
+            near = _near_segments(
                 self._centres[idx[chk]] - ref, seg[:, :3] - ref, seg[:, 3:] - ref, self._near_r
             )
             need[chk[near]] = True
@@ -431,10 +457,19 @@ class LocalMap:
         t : (n,) float
             Time of the newest return that ended in each cell [s].
         """
-        inb, body = kernels.box_select(self._centres[: self._n], eta, lo, hi)
+        n = self._n
+        c = self._centres[:n]
+        psi = float(eta[3])
+        cs, sn = math.cos(psi), math.sin(psi)
+        rt = np.array([[cs, -sn, 0.0], [sn, cs, 0.0], [0.0, 0.0, 1.0]])
+        body = (c - np.asarray(eta[:3], dtype=float)) @ rt
+        x, y, z = body.T
+        (l0, l1, l2), (h0, h1, h2) = np.asarray(lo).tolist(), np.asarray(hi).tolist()
+        # per axis on 1-d columns: broadcasting over a length-3 axis is several times slower
+        inb = np.flatnonzero((x >= l0) & (x <= h0) & (y >= l1) & (y <= h1) & (z >= l2) & (z <= h2))
         self._labels(inb)
-        occ = self._occ[inb]
-        return body[occ], self._times[inb[occ]]
+        sel = inb[self._occ[inb]]
+        return body[sel], self._times[sel]
 
     def points_in_box(self, eta: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
         """Occupied cells inside the body-frame box [lo, hi] at pose ``eta``.
