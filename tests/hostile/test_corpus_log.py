@@ -94,7 +94,7 @@ def test_the_real_log_is_intact(real_log):
     with open(real_log, "rb") as fh:
         summary = make_reader(fh).get_summary()
     assert len(summary.chunk_indexes) >= 5  # damage at 30/50/70 % hits different chunks
-    assert len(read_log(real_log).t) > 100
+    assert len(read_log(real_log).t) == 81  # 40 s of telemetry at 2 Hz
 
 
 @pytest.mark.parametrize("existing", [False, True], ids=["no-output", "existing-report"])
