@@ -196,7 +196,9 @@ class EvidenceGatherer:
     def _crossed_by_beams(self, p: np.ndarray, radius_m: float = 0.3) -> np.ndarray:
         """(k,) bool: points ``p`` (k, 3) within ``radius_m`` of the water a remembered beam
         crossed (its ray short of the return by ``radius_m``)."""
-        o = np.concatenate([np.broadcast_to(ray[1], ray[2].shape) for ray in self._alt_rays])
+        # each ray's origin once per return (np.repeat: ~10x cheaper than broadcast_to per ray)
+        rays = self._alt_rays
+        o = np.repeat(np.array([ray[1] for ray in rays]), [len(ray[2]) for ray in rays], axis=0)
         e = np.concatenate([ray[2] for ray in self._alt_rays])
         d = e - o
         length = np.linalg.norm(d, axis=1)
