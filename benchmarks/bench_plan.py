@@ -7,7 +7,7 @@ Run from the repository root::
 Prints wall time and peak memory (max RSS of the child process) for:
 
 - a generated 1000 × 1000 grid with 1 m cells (XYZ text, ~28 MB; seeded hills on a 100 m
-  plain) planned at 20 levels (target: < 3 s and < 1 GiB on a 2-core machine);
+  plain) planned at 20 levels (targets: ≤ 1.2 s, issue 16, and < 1 GiB on a 2-core machine);
 - the Medes Islands grid from ``../shared/data`` at Ω = 5 m and Ω = 20 m (default levels).
 
 Each case runs the console script in a fresh process, as a user would.
@@ -82,6 +82,11 @@ def describe(doc: dict) -> str:
 
 
 def main() -> None:
+    if sys.flags.dont_write_bytecode:
+        print(
+            "note: PYTHONDONTWRITEBYTECODE is set: modules without a cached .pyc are compiled "
+            "at every start-up (~0.6 s more than a pip install, which compiles them)"
+        )
     with tempfile.TemporaryDirectory() as tmp:
         tmpd = Path(tmp)
         xyz = tmpd / "grid1000.xyz"
@@ -96,7 +101,7 @@ def main() -> None:
         )
         print(
             f"1000x1000 grid, 20 levels: wall {wall:.2f} s, peak RSS {rss:.0f} MiB "
-            f"(target < 3 s, < 1024 MiB); {describe(doc)}"
+            f"(target <= 1.2 s, < 1024 MiB); {describe(doc)}"
         )
         noisy = tmpd / "grid1000_white.xyz"
         make_grid_xyz(noisy, white_noise_m=0.3)
