@@ -6,6 +6,7 @@ Run from the repository root::
     python benchmarks/robustness.py --quick            # 2 worlds per kind x 1 seed, minutes
     python benchmarks/robustness.py                    # 50 worlds per kind x 4 seeds, hours
     python benchmarks/robustness.py --held-out         # the same on world seeds 100-149
+    python benchmarks/robustness.py --held-out --worlds-per-kind 13 --seeds 0-1   # 218 runs
 
 Every generated kind (:data:`auvcover.bathymetry.structures.KINDS`) is planned with the
 default plan options at two Ω values (``--omegas``, default 3 and 5 m) and flown over the run
@@ -74,6 +75,8 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="2 worlds per kind x 1 seed")
     ap.add_argument("--held-out", action="store_true", help="world seeds 100-149 (report these)")
     ap.add_argument("--omegas", default="3,5", help="the two plan offsets Ω [m]")
+    ap.add_argument("--worlds-per-kind", type=int, default=None, help="default: 50 (--quick: 2)")
+    ap.add_argument("--seeds", default=None, help="run seeds (default: 0-3; --quick: 0)")
     ap.add_argument("--workers", type=int, default=None, help="default: all cores")
     ap.add_argument("--no-missions", action="store_true", help="generated worlds only")
     ap.add_argument("-o", "--output", default=None, help="campaign folder (kept, resumable)")
@@ -88,6 +91,8 @@ def main() -> None:
     args = ap.parse_args()
     first = 100 if args.held_out else 0
     n_worlds, seeds = (2, "0") if args.quick else (50, "0-3")
+    n_worlds = args.worlds_per_kind or n_worlds
+    seeds = args.seeds or seeds
     kinds = _kinds()
     worlds = [f"generate:{k}:{first}-{first + n_worlds - 1}" for k in kinds]
     missions = (
