@@ -103,9 +103,9 @@ class SafetyConfig:
     )
     prior_max_misfit_m: float = field(
         0.5,
-        doc="the prior's surface below the hull counts only while it agrees with the "
-        "bottom-looking beams' ranges to within this (median, low-passed): a shifted or coarse "
-        "prior would stop the vehicle where there is no rock",
+        doc="the prior counts only while it agrees with the bottom-looking beams' ranges to "
+        "within this (median, low-passed): a shifted or coarse prior would stop the vehicle "
+        "where there is no rock",
         ge=0.0,
     )
     prior_misfit_pings: int = field(

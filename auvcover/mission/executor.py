@@ -457,42 +457,65 @@ class CoverageExecutor(Executor):
         if reason:
             self._begin_tracking(reason)
 
-    def _begin_tracking(self, reason: str) -> None:
-        """Fly the loop's planned path until the sonar finds the profile again."""
+    def _begin_tracking(self, reason: str, eta: np.ndarray | None = None) -> None:
+        """Fly the loop's planned path until the sonar finds the profile again.
+
+        Lost while following (``reason`` ``recovery``, pose ``eta``), the vehicle keeps the
+        lateral offset it had from the path, up to δh: it was at δh from the real profile,
+        so the offset is the prior's error there, and the path displaced by it runs round
+        the real structure where the prior is shifted. Otherwise (``not_found``,
+        ``profile_lost``) it flies the path itself."""
         self._tracking = True
+        self._track_offset = 0.0
+        if eta is not None:
+            s0 = self._path_line.project(shapely.Point(float(eta[0]), float(eta[1])))
+            p, track = self._path_at(s0)
+            lateral = -math.sin(track) * (eta[0] - p[0]) + math.cos(track) * (eta[1] - p[1])
+            lim = self.follower.offset_m
+            self._track_offset = min(max(float(lateral), -lim), lim)
         self.follower.reset()
-        self.events.append(("path_start", {"loop": self.loop_index, "reason": reason}))
+        self.events.append(
+            (
+                "path_start",
+                {
+                    "loop": self.loop_index,
+                    "reason": reason,
+                    "offset_m": round(self._track_offset, 3),
+                },
+            )
+        )
+
+    def _path_at(self, s: float) -> tuple[tuple[float, float], float]:
+        """The point of the loop's path at arc length ``s`` [m] (wrapped on a closed loop,
+        clipped on an open one) and the path's direction there [rad]."""
+        line = self._path_line
+        length = line.length
+        closed = self.plan.loops[self.loop_index].closed
+        s = s % length if closed else min(max(s, 0.0), length)
+        a = s if closed else min(s, length - 0.5)
+        b = (a + 0.5) % length if closed else min(a + 0.5, length)
+        pa, pb = line.interpolate(a), line.interpolate(b)
+        p = line.interpolate(s)
+        return (p.x, p.y), math.atan2(pb.y - pa.y, pb.x - pa.x)
 
     def _track_path(self, loop: Loop, eta: np.ndarray, front: Any, w: float) -> np.ndarray | None:
-        """Along the loop's planned path (Ω off the prior) facing the structure, at the sway
-        speed, until the front region sees a frontal profile within δh + the engage margin:
-        then the follower takes over again (``path_end``)."""
+        """Along the loop's planned path (Ω off the prior), displaced by the offset kept at
+        its start, facing the structure at the sway speed, until the front region sees a
+        frontal profile: then the follower takes over again (``path_end``)."""
         f = self.follower
-        if f.frontal(front) and float(front.d) < f.offset_m + self.cfg.approach_engage_margin_m:
+        if f.frontal(front):
             self._tracking = False
             f.reset()
             self.events.append(("path_end", {"loop": self.loop_index, "d_m": round(front.d, 3)}))
             return None
-        line = self._path_line
-        here = shapely.Point(float(eta[0]), float(eta[1]))
-        s0 = line.project(here)
         look = self.cfg.waypoint_slow_radius_m
-        s1 = s0 + look
-        if loop.closed:
-            s1 %= line.length
-        a = line.interpolate(s0)
-        ahead = s0 + 0.5
-        if loop.closed:
-            ahead %= line.length
-        else:
-            a = line.interpolate(min(s0, line.length - 0.5))
-            ahead = min(ahead, line.length)
-        b = line.interpolate(ahead)
-        track = math.atan2(b.y - a.y, b.x - a.x)
-        target = line.interpolate(s1)
+        s0 = self._path_line.project(shapely.Point(float(eta[0]), float(eta[1])))
+        p, track = self._path_at(s0 + look)
+        off = self._track_offset  # to starboard of the path's direction: the water side
+        target = (p[0] - math.sin(track) * off, p[1] + math.cos(track) * off, loop.depth_m)
         sp = goto_setpoint(
             (float(eta[0]), float(eta[1]), float(eta[2]), float(eta[3])),
-            (target.x, target.y, loop.depth_m),
+            target,
             self.mission.control.horizontal.sway_speed_mps,
             # facing the structure: it lies to the left of the track
             track - 0.5 * math.pi,
@@ -581,7 +604,7 @@ class CoverageExecutor(Executor):
         self.follower.events.clear()
         if self.follower.mode == RECOVERY and self._path_recovery:
             # the profile is lost: the planned path, not the circle (control.horizontal.recovery)
-            self._begin_tracking("recovery")
+            self._begin_tracking("recovery", eta)
             out = self._track_path(loop, eta, front, w)
             if out is not None:  # (None only if the front were frontal: it is not)
                 return out

@@ -7,10 +7,9 @@ The on-line pipeline's stage between mapping and the safety filter
 - the returns of the DVL's bottom-looking beams of the last ``altimeter_memory_s``;
 - the prior mesh (the bathymetry the plan was made on), by a fan of rays from the hull,
   except where the map or the bottom-looking beams have seen free water (there the prior
-  is wrong: shifted or coarse), and below the hull only while it agrees with the seabed the
-  bottom-looking beams measure (the same beams cast against the prior: a misfit above
-  ``prior_max_misfit_m`` and the prior's points below the hull are not used until it
-  agrees again; above and beside it the beams say nothing of the prior).
+  is wrong: shifted or coarse), and only while it agrees with the seabed the bottom-looking
+  beams measure (the same beams cast against the prior: a misfit above
+  ``prior_max_misfit_m`` and the prior is not used until it agrees again).
 
 Points are kept in the world frame (NED) at the navigation estimate and refreshed every
 ``safety.update_period_s``; between refreshes the filter re-expresses them in the body frame
@@ -158,18 +157,12 @@ class EvidenceGatherer:
             src.append(np.ones(len(p), dtype=int))
             zs.append(np.zeros(len(p)))
             inf.append(np.zeros(len(p)))
-        if self._prior is not None:
+        if self._prior is not None and self.prior_trusted:
             d = self._prior_dirs
             r = self._prior.cast(np.tile(pos, (len(d), 1)), d, self.reach)
             hit = np.isfinite(r)
             if hit.any():
                 loc = pos + d[hit] * r[hit, None]
-                if not self.prior_trusted:
-                    # the bottom-looking beams disagree with the prior below: its seabed is
-                    # off there; above and beside the hull they say nothing (an overhang
-                    # over a vehicle under a ledge, measured: dropped, the vehicle surfaced
-                    # into it)
-                    loc = loc[loc[:, 2] <= pos[2] + self.half[2]]
                 if local_map is not None and len(loc):
                     # where the sonar has seen free water the prior is wrong (shifted, coarse):
                     # the sensors overrule it there; unseen places keep the prior's word
