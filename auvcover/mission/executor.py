@@ -58,8 +58,8 @@ Coverage missions (``type: coverage``), states and rules:
     loop, the vehicle flies the loop's planned path (behaviour ``path``, ``path_start``):
     towards the point ``waypoint_slow_radius_m`` ahead of its projection on the path, at the
     sway speed and depth hold, facing the structure (the path's direction less 90°), until
-    the front region sees a frontal profile within δh + ``approach_engage_margin_m``
-    (``path_end``), when the follower takes over again. The prior is the one map of the
+    the front region sees a frontal profile (``path_end``), when the follower takes over
+    again. The prior is the one map of the
     whole loop the vehicle has; the loop's closure rules go on counting meanwhile. From an
     abandoned loop the vehicle first returns to the loop's end along its planned path
     (``way_back``), since the next transit, or the ascent after the last loop, was planned
@@ -457,33 +457,11 @@ class CoverageExecutor(Executor):
         if reason:
             self._begin_tracking(reason)
 
-    def _begin_tracking(self, reason: str, eta: np.ndarray | None = None) -> None:
-        """Fly the loop's planned path until the sonar finds the profile again.
-
-        Lost while following (``reason`` ``recovery``, pose ``eta``), the vehicle keeps the
-        lateral offset it had from the path, up to δh: it was at δh from the real profile,
-        so the offset is the prior's error there, and the path displaced by it runs round
-        the real structure where the prior is shifted. Otherwise (``not_found``,
-        ``profile_lost``) it flies the path itself."""
+    def _begin_tracking(self, reason: str) -> None:
+        """Fly the loop's planned path until the sonar finds the profile again."""
         self._tracking = True
-        self._track_offset = 0.0
-        if eta is not None:
-            s0 = self._path_line.project(shapely.Point(float(eta[0]), float(eta[1])))
-            p, track = self._path_at(s0)
-            lateral = -math.sin(track) * (eta[0] - p[0]) + math.cos(track) * (eta[1] - p[1])
-            lim = self.follower.offset_m
-            self._track_offset = min(max(float(lateral), -lim), lim)
         self.follower.reset()
-        self.events.append(
-            (
-                "path_start",
-                {
-                    "loop": self.loop_index,
-                    "reason": reason,
-                    "offset_m": round(self._track_offset, 3),
-                },
-            )
-        )
+        self.events.append(("path_start", {"loop": self.loop_index, "reason": reason}))
 
     def _path_at(self, s: float) -> tuple[tuple[float, float], float]:
         """The point of the loop's path at arc length ``s`` [m] (wrapped on a closed loop,
@@ -499,8 +477,8 @@ class CoverageExecutor(Executor):
         return (p.x, p.y), math.atan2(pb.y - pa.y, pb.x - pa.x)
 
     def _track_path(self, loop: Loop, eta: np.ndarray, front: Any, w: float) -> np.ndarray | None:
-        """Along the loop's planned path (Ω off the prior), displaced by the offset kept at
-        its start, facing the structure at the sway speed, until the front region sees a
+        """Along the loop's planned path (Ω off the prior: the line the plan checked for
+        clearance) facing the structure at the sway speed, until the front region sees a
         frontal profile: then the follower takes over again (``path_end``)."""
         f = self.follower
         if f.frontal(front):
@@ -511,8 +489,7 @@ class CoverageExecutor(Executor):
         look = self.cfg.waypoint_slow_radius_m
         s0 = self._path_line.project(shapely.Point(float(eta[0]), float(eta[1])))
         p, track = self._path_at(s0 + look)
-        off = self._track_offset  # to starboard of the path's direction: the water side
-        target = (p[0] - math.sin(track) * off, p[1] + math.cos(track) * off, loop.depth_m)
+        target = (p[0], p[1], loop.depth_m)
         sp = goto_setpoint(
             (float(eta[0]), float(eta[1]), float(eta[2]), float(eta[3])),
             target,
@@ -604,7 +581,7 @@ class CoverageExecutor(Executor):
         self.follower.events.clear()
         if self.follower.mode == RECOVERY and self._path_recovery:
             # the profile is lost: the planned path, not the circle (control.horizontal.recovery)
-            self._begin_tracking("recovery", eta)
+            self._begin_tracking("recovery")
             out = self._track_path(loop, eta, front, w)
             if out is not None:  # (None only if the front were frontal: it is not)
                 return out

@@ -251,7 +251,7 @@ def test_abandoned_loop_returns_along_its_path_before_the_transit():
 def test_lost_profile_flies_the_planned_path_until_it_is_found_again():
     """The recovery circle gave up (follower.lost): instead of abandoning the loop, the
     vehicle flies the loop's path facing the structure at the sway speed, and hands back
-    to the follower when the sonar sees a frontal profile within δh + the engage margin."""
+    to the follower when the sonar sees a frontal profile again."""
     m = _circle_mission()
     ex = CoverageExecutor(m)
     t = _start_following(ex)
@@ -294,7 +294,7 @@ def test_blind_approach_goes_along_the_path_once_past_where_the_prior_put_the_pr
     assert ex.state == "approach" and nu[0] == pytest.approx(m.executor.approach_speed_mps)
     ex.step(t + 0.1, 0.1, eta + np.array([5.1, 0.0, 0.0, 0.0]), {})
     starts = [d for k, d in ex.events if k == "path_start"]
-    assert starts == [{"loop": 0, "reason": "not_found", "offset_m": 0.0}]
+    assert starts == [{"loop": 0, "reason": "not_found"}]
     assert ex.state == "follow" and ex.behaviour == "path"
 
 
@@ -318,29 +318,3 @@ def test_abandoned_last_loop_goes_back_to_its_end_before_the_ascent():
     for wp in way:  # the vehicle passes the waypoints in turn
         nu = ex.step(t0 + 1.1 * planned + 0.2, 0.1, np.append(wp, 0.0), {})
     assert ex.behaviour == "surface" and nu[2] < 0.0
-
-
-def test_profile_lost_while_following_keeps_the_offset_from_the_path():
-    """Following 1.5 m outside the planned path (the prior is off by that much there), the
-    front region loses the profile: the vehicle flies the path displaced by those 1.5 m,
-    parallel to it (no lurch back onto the prior's line), and a pose 4 m out is held at δh."""
-    m = _circle_mission()
-    ex = CoverageExecutor(m)
-    t = _start_following(ex)
-    loop = m.plan.loops[0]
-    eta = np.array([loop.start[0] - 1.5, loop.start[1], 10.0, loop.start_heading_rad])
-    nu = ex.step(t + 1.0, 0.1, eta, {"front": Est(detected=False), "right": Est(detected=False)})
-    starts = [d for k, d in ex.events if k == "path_start"]
-    assert len(starts) == 1 and starts[0]["reason"] == "recovery"
-    assert starts[0]["offset_m"] == pytest.approx(1.5, abs=0.05)
-    assert ex.behaviour == "path"
-    # along the displaced path: sway to starboard (east), hardly any north component
-    assert nu[1] == pytest.approx(m.control.horizontal.sway_speed_mps, abs=0.03)
-    assert abs(nu[0]) < 0.06
-    # the offset kept is at most δh
-    ex2 = CoverageExecutor(m)
-    t2 = _start_following(ex2)
-    far = np.array([loop.start[0] - 8.0, loop.start[1], 10.0, loop.start_heading_rad])
-    ex2.step(t2 + 1.0, 0.1, far, {"front": Est(detected=False), "right": Est(detected=False)})
-    kept = [d["offset_m"] for k, d in ex2.events if k == "path_start"]
-    assert kept == [pytest.approx(5.0)]
