@@ -177,50 +177,6 @@ def regions(
     }
 
 
-def estimate_region(
-    region: str,
-    pts: np.ndarray,
-    times: np.ndarray,
-    t: float,
-    min_points: int,
-    near_percentile: float = 10.0,
-    length_u: float = math.inf,
-) -> ProfileEstimate:
-    """Fit one region's points (body frame, already inside its box).
-
-    Parameters
-    ----------
-    region : str
-        Region name (a key of :data:`REGION_AXES`).
-    pts : (n, 3) float
-        Occupied cell centres in the body frame [m].
-    times : (n,) float
-        Newest-return time of each cell [s].
-    t : float
-        Time of the estimate [s].
-    min_points : int
-        Cells needed to detect a profile.
-    near_percentile : float
-        Percentile of the cells' normal-axis distances reported as ``d_near``.
-    length_u : float
-        The region's length along the profile [m] (``span`` is relative to it).
-    """
-    iu, iv, sign = REGION_AXES[region]
-    n = len(pts)
-    t_newest = float(times.max()) if n else -math.inf
-    if n < min_points:
-        return ProfileEstimate(region, t, math.nan, math.nan, math.nan, n, t_newest, False)
-    a, b = fit_line(pts[:, iu], pts[:, iv])
-    if not math.isfinite(a):
-        return ProfileEstimate(region, t, math.nan, math.nan, math.nan, n, t_newest, False)
-    u_lo, u_hi = float(pts[:, iu].min()), float(pts[:, iu].max())
-    u0 = min(max(0.0, u_lo), u_hi)
-    d_near = nearest_distance(sign * pts[:, iv], near_percentile)
-    return ProfileEstimate(
-        region, t, a, b, sign * (a * u0 + b), n, t_newest, True, d_near, (u_hi - u_lo) / length_u
-    )
-
-
 def nearest_distance(v: np.ndarray, percentile: float) -> float:
     """The ``percentile`` (0-100) of the distances ``v`` (n,) [m], by the nearest rank
     (no interpolation: a distance some cell has)."""
@@ -244,11 +200,12 @@ def _estimate_from_sums(
     d_near: float,
     length_u: float,
 ) -> ProfileEstimate:
-    """:func:`estimate_region` from the moment sums [x y z xx yy zz xy xz yz n] of its
+    """A region's estimate from the moment sums [x y z xx yy zz xy xz yz n] of its
     points, the span (min, max) of their independent coordinate, their nearest evidence
     ``d_near`` [m] and the region's length ``length_u`` [m] along that coordinate.
 
-    Same corrected least-squares formulas as :func:`fit_line`, evaluated on sums.
+    Same corrected least-squares formulas as :func:`fit_line`, evaluated on sums; d̂ is
+    the line at u = 0 clamped to the points' span (module docstring).
     """
     iu, iv, sign = REGION_AXES[region]
     n = round(sums[9])

@@ -208,6 +208,25 @@ class Executor(ABC):
     def _merge(self, *sps: Setpoint) -> np.ndarray:
         return merge_setpoints(sps, self._limits)
 
+    def _goto(
+        self,
+        eta: np.ndarray,
+        target: tuple[float, float, float] | np.ndarray,
+        speed_mps: float,
+        psi_ref: float,
+    ) -> Setpoint:
+        """:func:`~auvcover.control.hold.goto_setpoint` towards ``target`` (north, east,
+        depth [m]) with the executor's heading gains and ``waypoint_slow_radius_m``."""
+        return goto_setpoint(
+            (float(eta[0]), float(eta[1]), float(eta[2]), float(eta[3])),
+            (float(target[0]), float(target[1]), float(target[2])),
+            speed_mps,
+            psi_ref,
+            self._heading_kp,
+            self._r_max,
+            self.cfg.waypoint_slow_radius_m,
+        )
+
     def abort(self, t: float, reason: str) -> None:
         """Stop the mission (the runner keeps the vehicle hovering)."""
         if self.finished:
@@ -226,16 +245,8 @@ class Executor(ABC):
             # under an overhang (vertical missions map what is above): move out first, back
             # towards the transect's start (the way in, known to be free), not forward (which
             # may be into the wall the overhang hangs from)
-            sp = goto_setpoint(
-                (float(eta[0]), float(eta[1]), float(eta[2]), float(eta[3])),
-                (float(self._way_out[0]), float(self._way_out[1]), float(eta[2])),
-                self._speed,
-                self._surface_heading,
-                self._heading_kp,
-                self._r_max,
-                self.cfg.waypoint_slow_radius_m,
-            )
-            return self._merge(sp)
+            way_out = (self._way_out[0], self._way_out[1], float(eta[2]))
+            return self._merge(self._goto(eta, way_out, self._speed, self._surface_heading))
         w = -self._speed
         if float(eta[2]) < self.cfg.surface_depth_m:
             self._set_state("done", 0.0)
@@ -370,16 +381,7 @@ class CoverageExecutor(Executor):
             psi_ref = math.atan2(target[1] - eta[1], target[0] - eta[0])
         else:
             psi_ref = loop.start_heading_rad
-        sp = goto_setpoint(
-            (float(eta[0]), float(eta[1]), float(eta[2]), float(eta[3])),
-            (float(target[0]), float(target[1]), float(target[2])),
-            self._speed,
-            psi_ref,
-            self._heading_kp,
-            self._r_max,
-            self.cfg.waypoint_slow_radius_m,
-        )
-        return self._merge(sp)
+        return self._merge(self._goto(eta, target, self._speed, psi_ref))
 
     # -- approach -------------------------------------------------------------------------
     def _begin_approach(self, t: float) -> None:
@@ -473,33 +475,29 @@ class CoverageExecutor(Executor):
         a = s if closed else min(s, length - 0.5)
         b = (a + 0.5) % length if closed else min(a + 0.5, length)
         pa, pb = line.interpolate(a), line.interpolate(b)
-        p = line.interpolate(s)
+        p = pa if a == s else line.interpolate(s)
         return (p.x, p.y), math.atan2(pb.y - pa.y, pb.x - pa.x)
 
-    def _track_path(self, loop: Loop, eta: np.ndarray, front: Any, w: float) -> np.ndarray | None:
-        """Along the loop's planned path (Ω off the prior: the line the plan checked for
-        clearance) facing the structure at the sway speed, until the front region sees a
-        frontal profile: then the follower takes over again (``path_end``)."""
+    def _path_found(self, front: Any) -> bool:
+        """While on the path: the front region sees a frontal profile, so the follower
+        takes over again (``path_end``)."""
         f = self.follower
-        if f.frontal(front):
-            self._tracking = False
-            f.reset()
-            self.events.append(("path_end", {"loop": self.loop_index, "d_m": round(front.d, 3)}))
-            return None
+        if not f.frontal(front):
+            return False
+        self._tracking = False
+        f.reset()
+        self.events.append(("path_end", {"loop": self.loop_index, "d_m": round(front.d, 3)}))
+        return True
+
+    def _track_path(self, loop: Loop, eta: np.ndarray, w: float) -> np.ndarray:
+        """Along the loop's planned path (Ω off the prior: the line the plan checked for
+        clearance) facing the structure at the sway speed."""
         look = self.cfg.waypoint_slow_radius_m
         s0 = self._path_line.project(shapely.Point(float(eta[0]), float(eta[1])))
         p, track = self._path_at(s0 + look)
-        target = (p[0], p[1], loop.depth_m)
-        sp = goto_setpoint(
-            (float(eta[0]), float(eta[1]), float(eta[2]), float(eta[3])),
-            target,
-            self.mission.control.horizontal.sway_speed_mps,
-            # facing the structure: it lies to the left of the track
-            track - 0.5 * math.pi,
-            self._heading_kp,
-            self._r_max,
-            look,
-        )
+        sway = self.mission.control.horizontal.sway_speed_mps
+        # facing the structure: it lies to the left of the track
+        sp = self._goto(eta, (p[0], p[1], loop.depth_m), sway, track - 0.5 * math.pi)
         self.behaviour = "path"
         return self._merge(Setpoint(sp.u, sp.v, _NAN, sp.r, "path"), Setpoint(w=w, source="depth"))
 
@@ -570,21 +568,17 @@ class CoverageExecutor(Executor):
         front = est.get("front", UNDETECTED)
         right = est.get("right", UNDETECTED)
         w = self.depth_hold.step(loop.depth_m, float(eta[2]), dt)
-        if self._tracking:
+        if self._tracking and not self._path_found(front):
             self.offset_m = self.follower.offset_m
             self.d_est_m = self.e_hf_m = self.slope_rad = _NAN
-            out = self._track_path(loop, eta, front, w)
-            if out is not None:
-                return out
+            return self._track_path(loop, eta, w)
         sp = self.follower.step(front, right, float(eta[3]), dt, t)
         self.events.extend(self.follower.events)
         self.follower.events.clear()
         if self.follower.mode == RECOVERY and self._path_recovery:
             # the profile is lost: the planned path, not the circle (control.horizontal.recovery)
             self._begin_tracking("recovery")
-            out = self._track_path(loop, eta, front, w)
-            if out is not None:  # (None only if the front were frontal: it is not)
-                return out
+            return self._track_path(loop, eta, w)
         self.behaviour = self.follower.mode
         self.offset_m = self.follower.offset_m
         if self.follower.mode == RECOVERY or not front.detected:
@@ -638,18 +632,8 @@ class CoverageExecutor(Executor):
         while len(self._way_up):
             target = self._way_up[0]
             if np.linalg.norm(target - eta[:3]) > self.cfg.waypoint_tolerance_m:
-                psi = self._surface_heading
-                sp = goto_setpoint(
-                    (float(eta[0]), float(eta[1]), float(eta[2]), float(eta[3])),
-                    (float(target[0]), float(target[1]), float(target[2])),
-                    self._speed,
-                    psi,
-                    self._heading_kp,
-                    self._r_max,
-                    self.cfg.waypoint_slow_radius_m,
-                )
                 self.behaviour = "transit"
-                return self._merge(sp)
+                return self._merge(self._goto(eta, target, self._speed, self._surface_heading))
             self._way_up = self._way_up[1:]
         return None
 
@@ -709,16 +693,7 @@ class TransectExecutor(Executor):
                     ("loop_start", {"loop": 0, "depth_m": round(float(self._start[2]), 3)})
                 )
             else:
-                sp = goto_setpoint(
-                    tuple(float(x) for x in eta),
-                    tuple(float(x) for x in self._start),
-                    self._speed,
-                    self.heading_rad,
-                    self._heading_kp,
-                    self._r_max,
-                    cfg.waypoint_slow_radius_m,
-                )
-                return self._merge(sp)
+                return self._merge(self._goto(eta, self._start, self._speed, self.heading_rad))
         if self.state == "follow":
             step = eta[:3] - self._last
             self._travelled += float(math.sqrt(step @ step))
