@@ -71,3 +71,30 @@ class MeshRayCaster:
         r = tfar.astype(np.float64)
         r[tfar == np.float32(max_range)] = np.inf
         return r
+
+    def cast_with_normals(
+        self, origins: np.ndarray, dirs: np.ndarray, max_range: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Like :meth:`cast`, and the unit normal of the face each ray hits.
+
+        Returns
+        -------
+        r : (k,) float, ``inf`` where nothing is hit within ``max_range``.
+        normals : (k, 3) float, unit face normals (sign as the mesh's winding; NaN where
+            nothing is hit).
+        """
+        o = (np.asarray(origins, dtype=float).reshape(-1, 3) - self.offset).astype(np.float32)
+        if o.shape[0] == 0:
+            return np.empty(0), np.empty((0, 3))
+        out = self.scene.run(
+            o,
+            np.asarray(dirs, dtype=np.float32).reshape(-1, 3),
+            dists=np.full(o.shape[0], max_range, dtype=np.float32),
+            output=1,
+        )
+        hit = np.asarray(out["primID"]) >= 0
+        r = np.where(hit, np.asarray(out["tfar"], dtype=np.float64), np.inf)
+        n = np.asarray(out["Ng"], dtype=np.float64)
+        n = n / np.maximum(np.linalg.norm(n, axis=1), 1e-12)[:, None]
+        n[~hit] = np.nan
+        return r, n

@@ -30,9 +30,12 @@ max_accel`` and ``t_r = reaction_s`` plus one control step. So the ground speed 
     s_max(g) = a · (sqrt(t_r² + 2 g / a) − t_r)   for g >= 0
     s_max(g) = g / t_r                              for g < 0 (sensed points: move away)
 
-The prior only limits the approach (``s_max >= 0``): it may be wrong, and backing away from
-where it wrongly puts rock would fight the follower for ever; where the prior is right the
-sensors see the rock too and push back. The commanded velocity plus the estimated water
+The prior limits the approach (``s_max >= 0``) and pushes back only from deeper than
+``prior_retreat_m`` inside its keep-out (``s_max = (g + prior_retreat_m) / t_r`` there): it
+may be wrong by the navigation's drift, and backing away from where it wrongly puts rock
+would fight the follower; but above or below the sonar's plane no sensor sees the rock to
+push back, and with an approach limit alone the noise of the navigation and the velocity
+loop ratchets the hull in, one small step at a time. The commanded velocity plus the estimated water
 current (in the body frame) is the predicted ground velocity; each violated constraint
 removes its excess along ``n`` (a few passes of sequential projection over the tightest
 points), then the DOFs are saturated. Yaw rate is left alone. Along a clean wall at δ the
@@ -103,9 +106,16 @@ class SafetyConfig:
     )
     prior_max_misfit_m: float = field(
         0.5,
-        doc="the prior counts only while it agrees with the bottom-looking beams' ranges to "
-        "within this (median, low-passed): a shifted or coarse prior would stop the vehicle "
-        "where there is no rock",
+        doc="the prior counts only while the bottom-looking beams' returns lie within this of "
+        "its surface (median distance across its face, low-passed): a shifted or coarse prior "
+        "would stop the vehicle where there is no rock",
+        ge=0.0,
+    )
+    prior_retreat_m: float = field(
+        0.3,
+        doc="deeper than this inside the prior's keep-out the vehicle backs away from it as "
+        "from sensed rock (shallower, the prior only stops the approach: a prior off by the "
+        "navigation's drift would otherwise fight the follower)",
         ge=0.0,
     )
     prior_misfit_pings: int = field(
@@ -293,7 +303,11 @@ class SafetyFilter:
         gap = c - keep_out
         s_max = stop_speed(gap, self.accel, self.reaction)
         s_max = np.maximum(s_max, -self.retreat_mps)
-        s_max[prior] = np.maximum(s_max[prior], 0.0)
+        # the prior stops the approach; it pushes back only from deep inside its keep-out,
+        # where, with no sensor to push, noise and drift would otherwise ratchet the hull in
+        s_max[prior] = np.maximum(
+            s_max[prior], np.minimum(0.0, (gap[prior] + self.cfg.prior_retreat_m) / self.reaction)
+        )
         # the hull point nearest each obstacle point (where a yaw rate moves the hull at it)
         self._contact = np.clip(body, -self.half, self.half)
         return gap, normal, s_max, ev.source

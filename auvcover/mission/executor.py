@@ -59,8 +59,11 @@ Coverage missions (``type: coverage``), states and rules:
     towards the point ``waypoint_slow_radius_m`` ahead of its projection on the path, at the
     sway speed and depth hold, facing the structure (the path's direction less 90°), until
     the front region sees a frontal profile (``path_end``), when the follower takes over
-    again. The prior is the one map of the
-    whole loop the vehicle has; the loop's closure rules go on counting meanwhile. From an
+    again. **(choice)** The same when the follower is stalled: it has moved less than
+    ``executor.stall_m`` in ``executor.stall_s`` (the safety filter holding it off rock the
+    sonar's plane does not show while the follower's δ pulls it back, or a pocket); the
+    path is then flown at least ``executor.stall_path_m`` (reason ``stalled``). The prior
+    is the one map of the whole loop the vehicle has; the loop's closure rules go on counting meanwhile. From an
     abandoned loop the vehicle first returns to the loop's end along its planned path
     (``way_back``), since the next transit, or the ascent after the last loop, was planned
     from there.
@@ -310,6 +313,9 @@ class CoverageExecutor(Executor):
         self._surface_heading = plan.loops[0].start_heading_rad
         self._way_up = np.empty((0, 3))
         self._tracking = False
+        self._track_until_m = 0.0
+        self._stall_ref: tuple[float, tuple[float, float]] = (0.0, (0.0, 0.0))
+        self._t_now = 0.0
         self._begin_transit(0, 0.0, first=True)
 
     # -- transit / dive -------------------------------------------------------------------
@@ -456,14 +462,28 @@ class CoverageExecutor(Executor):
                 },
             )
         )
+        self._stall_ref = (t, self._p0)
         if reason:
             self._begin_tracking(reason)
 
-    def _begin_tracking(self, reason: str) -> None:
-        """Fly the loop's planned path until the sonar finds the profile again."""
+    def _begin_tracking(self, reason: str, at_least_m: float = 0.0) -> None:
+        """Fly the loop's planned path until the sonar finds the profile again (and the
+        vehicle has gone ``at_least_m`` along it)."""
         self._tracking = True
+        self._track_until_m = self._travelled + at_least_m
         self.follower.reset()
         self.events.append(("path_start", {"loop": self.loop_index, "reason": reason}))
+
+    def _stalled(self, t: float, p: tuple[float, float]) -> bool:
+        """The follower has moved less than ``stall_m`` over the last ``stall_s`` (by the
+        navigation estimate): held by the safety filter against rock the sonar's plane does
+        not show (the follower's δ pulls it back as fast as the filter pushes it off), or
+        caught in a pocket. Checked once per ``stall_s`` window."""
+        t0, p0 = self._stall_ref
+        if t - t0 < self.cfg.stall_s:
+            return False
+        self._stall_ref = (t, p)
+        return math.hypot(p[0] - p0[0], p[1] - p0[1]) < self.cfg.stall_m
 
     def _path_at(self, s: float) -> tuple[tuple[float, float], float]:
         """The point of the loop's path at arc length ``s`` [m] (wrapped on a closed loop,
@@ -482,9 +502,10 @@ class CoverageExecutor(Executor):
         """While on the path: the front region sees a frontal profile, so the follower
         takes over again (``path_end``)."""
         f = self.follower
-        if not f.frontal(front):
+        if self._travelled < self._track_until_m or not f.frontal(front):
             return False
         self._tracking = False
+        self._stall_ref = (self._t_now, self._last_p)
         f.reset()
         self.events.append(("path_end", {"loop": self.loop_index, "d_m": round(front.d, 3)}))
         return True
@@ -568,6 +589,9 @@ class CoverageExecutor(Executor):
         front = est.get("front", UNDETECTED)
         right = est.get("right", UNDETECTED)
         w = self.depth_hold.step(loop.depth_m, float(eta[2]), dt)
+        self._t_now = t
+        if not self._tracking and self._stalled(t, p):
+            self._begin_tracking("stalled", self.cfg.stall_path_m)
         if self._tracking and not self._path_found(front):
             self.offset_m = self.follower.offset_m
             self.d_est_m = self.e_hf_m = self.slope_rad = _NAN

@@ -82,6 +82,19 @@ class ExecutorConfig:
     waypoint_tolerance_m: float = field(
         0.5, doc="a transit waypoint is reached within this distance", gt=0.0
     )
+    stall_s: float = field(
+        30.0,
+        doc="a following vehicle (navigation estimate) that has moved less than stall_m in this long is stalled, held by the safety filter against rock its sonar does not see or caught in a pocket: it flies the loop's planned path (path_start, reason stalled)",
+        gt=0.0,
+    )
+    stall_m: float = field(
+        1.0, doc="…moved less than this [m] (following moves sway speed × stall_s)", ge=0.0
+    )
+    stall_path_m: float = field(
+        5.0,
+        doc="after a stall the planned path is flown at least this far before the follower takes over again on a frontal profile",
+        ge=0.0,
+    )
     laps: int = field(1, doc="laps per closed loop", ge=1)
     approach_speed_mps: float = field(
         0.2, doc="forward speed while approaching a start point with no profile in sight", gt=0.0

@@ -8,8 +8,9 @@ The on-line pipeline's stage between mapping and the safety filter
 - the prior mesh (the bathymetry the plan was made on), by a fan of rays from the hull,
   except where the map or the bottom-looking beams have seen free water (there the prior
   is wrong: shifted or coarse), and only while it agrees with the seabed the bottom-looking
-  beams measure (the same beams cast against the prior: a misfit above
-  ``prior_max_misfit_m`` and the prior is not used until it agrees again).
+  beams measure (the same beams cast against the prior: a misfit, the returns' distance
+  across the prior's face, above ``prior_max_misfit_m`` and the prior is not used until it
+  agrees again).
 
 Points are kept in the world frame (NED) at the navigation estimate and refreshed every
 ``safety.update_period_s``; between refreshes the filter re-expresses them in the body frame
@@ -96,16 +97,25 @@ class EvidenceGatherer:
                 self._check_prior(o, hits)
 
     def _check_prior(self, origin: np.ndarray, hits: np.ndarray) -> None:
-        """Compare a ping's ranges with the same beams cast against the prior: the misfit
-        (median |difference|, low-passed over ``prior_misfit_pings`` pings) says how well the
-        prior agrees with the seabed the vehicle measures here."""
+        """Compare a ping's returns with the same beams cast against the prior: the misfit
+        (median distance of the returns to the prior's surface, low-passed over
+        ``prior_misfit_pings`` pings) says how well the prior agrees with the seabed the
+        vehicle measures here.
+
+        The distance is taken across the prior's face, not along the beam: a navigation
+        error σ moves a beam's range on a face it meets at incidence θ by σ / cos θ, so on a
+        steep or rough flank ranges disagree by metres where the prior is right to σ, while
+        a prior shifted off the rock is off by its shift across the face too."""
         d = hits - origin
         r_meas = np.linalg.norm(d, axis=1)
         u = d / np.maximum(r_meas, 1e-9)[:, None]
-        r_prior = self._prior.cast(np.tile(origin, (len(u), 1)), u, 2.0 * float(r_meas.max()) + 1.0)
+        r_prior, n = self._prior.cast_with_normals(
+            np.tile(origin, (len(u), 1)), u, 2.0 * float(r_meas.max()) + 1.0
+        )
         both = np.isfinite(r_prior)
         if both.any():
-            miss = float(np.median(np.abs(r_prior[both] - r_meas[both])))
+            cos_inc = np.abs(np.einsum("ij,ij->i", u[both], n[both]))
+            miss = float(np.median(np.abs(r_prior[both] - r_meas[both]) * cos_inc))
         else:
             miss = float(r_meas.min())  # the prior has nothing where the beams found rock
         self.prior_misfit_m += (miss - self.prior_misfit_m) / self.cfg.prior_misfit_pings

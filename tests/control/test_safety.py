@@ -103,6 +103,20 @@ def test_the_prior_limits_the_approach_but_never_pushes_back():
     assert astern[0] == pytest.approx(-0.2)
 
 
+def test_deep_inside_the_prior_keep_out_it_backs_away():
+    # 0.45 m inside the prior's keep-out (0.15 m past prior_retreat_m): backs off at
+    # 0.15 m / t_r; 0.25 m inside (shallower than prior_retreat_m): holds
+    v, cfg = VehicleConfig(), SafetyConfig()
+    keep_out = 0.5 * v.length_m + v.safety_margin_m + cfg.prior_uncertainty_m
+    f = SafetyFilter(cfg, v, follow_sway_mps=0.3, dt=DT)
+    deep = f.filter(0.0, np.zeros(4), np.zeros(4), np.zeros(3), _wall(keep_out - 0.45, "prior"))
+    g = SafetyFilter(cfg, v, follow_sway_mps=0.3, dt=DT)
+    shallow = g.filter(0.0, np.zeros(4), np.zeros(4), np.zeros(3), _wall(keep_out - 0.25, "prior"))
+    t_r = cfg.reaction_s + DT
+    assert -0.15 / t_r * (1 + f._lead) - 0.02 < deep[0] < -0.05
+    assert shallow[0] == 0.0
+
+
 def test_a_yaw_rate_that_swings_a_corner_into_the_wall_is_compensated():
     v = VehicleConfig()
     # a wall to starboard, just outside the keep-out of the hull's side

@@ -318,3 +318,43 @@ def test_abandoned_last_loop_goes_back_to_its_end_before_the_ascent():
     for wp in way:  # the vehicle passes the waypoints in turn
         nu = ex.step(t0 + 1.1 * planned + 0.2, 0.1, np.append(wp, 0.0), {})
     assert ex.behaviour == "surface" and nu[2] < 0.0
+
+
+def test_a_stalled_follower_flies_the_path_past_the_stall():
+    """Following with a frontal profile in view but held in place (the safety filter against
+    rock out of the sonar's plane): after stall_s with less than stall_m of motion the
+    vehicle flies the planned path, and hands back to the follower only after stall_path_m
+    along it, not at once on the profile it still sees."""
+    m = _circle_mission()
+    cfg = m.executor
+    ex = CoverageExecutor(m)
+    t0 = _start_following(ex)
+    loop = m.plan.loops[0]
+    eta = np.array([loop.start[0], loop.start[1], 10.0, loop.start_heading_rad])
+    seen = {"front": Est(d=5.0), "right": Est(detected=False)}
+    t = t0
+    # moving 0.9 m in stall_s (0.03 m/s): below stall_m = 1 m after the first full window
+    while t < t0 + 2.0 * cfg.stall_s + 0.5 and ex.behaviour != "path":
+        t += 0.5
+        crept = eta + np.array([0.0, 0.9 * (t - t0) / cfg.stall_s, 0.0, 0.0])
+        ex.step(t, 0.5, crept, seen)
+    starts = [d for k, d in ex.events if k == "path_start"]
+    assert starts == [{"loop": 0, "reason": "stalled"}]
+    assert t == pytest.approx(t0 + cfg.stall_s, abs=0.51)
+    # the profile is still seen: the path goes on until the vehicle has flown stall_path_m
+    p0 = crept.copy()
+    for s in np.arange(0.5, cfg.stall_path_m - 0.4, 0.5):
+        ex.step(t + s, 0.5, p0 + np.array([0.0, s, 0.0, 0.0]), seen)
+        assert ex.behaviour == "path", s
+    ex.step(
+        t + cfg.stall_path_m + 0.5, 0.5, p0 + np.array([0.0, cfg.stall_path_m + 0.5, 0, 0]), seen
+    )
+    assert [k for k, _ in ex.events][-1] == "path_end" and ex.behaviour == "follow"
+
+
+def test_a_follower_moving_at_the_sway_speed_never_stalls():
+    m = _circle_mission(laps=1)
+    ex = CoverageExecutor(m)
+    _start_following(ex)
+    kinds = _follow_circle(ex, 15.0, 0.9)
+    assert "path_start" not in kinds
