@@ -62,7 +62,9 @@ Coverage missions (``type: coverage``), states and rules:
     again. **(choice)** The same when the follower is stalled: it has moved less than
     ``executor.stall_m`` in ``executor.stall_s`` (the safety filter holding it off rock the
     sonar's plane does not show while the follower's δ pulls it back, or a pocket); the
-    path is then flown at least ``executor.stall_path_m`` (reason ``stalled``). The prior
+    path is then flown at least ``executor.stall_path_m`` (reason ``stalled``). Stalled on
+    the path itself (rock the prior does not have, held off by the filter), the vehicle
+    flies it ``stall_m`` farther out per stall, up to Ω (``path_detour``). The prior
     is the one map of the whole loop the vehicle has; the loop's closure rules go on counting meanwhile. From an
     abandoned loop the vehicle first returns to the loop's end along its planned path
     (``way_back``), since the next transit, or the ascent after the last loop, was planned
@@ -313,6 +315,7 @@ class CoverageExecutor(Executor):
         self._surface_heading = plan.loops[0].start_heading_rad
         self._way_up = np.empty((0, 3))
         self._tracking = False
+        self._detour_m = 0.0
         self._track_until_m = 0.0
         self._stall_ref: tuple[float, tuple[float, float]] = (0.0, (0.0, 0.0))
         self._t_now = 0.0
@@ -462,6 +465,7 @@ class CoverageExecutor(Executor):
                 },
             )
         )
+        self._t_now = t
         self._stall_ref = (t, self._p0)
         if reason:
             self._begin_tracking(reason)
@@ -471,6 +475,8 @@ class CoverageExecutor(Executor):
         vehicle has gone ``at_least_m`` along it)."""
         self._tracking = True
         self._track_until_m = self._travelled + at_least_m
+        self._detour_m = 0.0
+        self._stall_ref = (self._t_now, self._last_p)
         self.follower.reset()
         self.events.append(("path_start", {"loop": self.loop_index, "reason": reason}))
 
@@ -505,6 +511,7 @@ class CoverageExecutor(Executor):
         if self._travelled < self._track_until_m or not f.frontal(front):
             return False
         self._tracking = False
+        self._detour_m = 0.0
         self._stall_ref = (self._t_now, self._last_p)
         f.reset()
         self.events.append(("path_end", {"loop": self.loop_index, "d_m": round(front.d, 3)}))
@@ -512,12 +519,24 @@ class CoverageExecutor(Executor):
 
     def _track_path(self, loop: Loop, eta: np.ndarray, w: float) -> np.ndarray:
         """Along the loop's planned path (Ω off the prior: the line the plan checked for
-        clearance) facing the structure at the sway speed."""
+        clearance) facing the structure at the sway speed; ``_detour_m`` farther out after
+        stalls on it (rock the prior does not have, held off by the safety filter)."""
+        if self._stalled(self._t_now, self._last_p) and self._detour_m < self.mission.offset_m:
+            self._detour_m = min(self._detour_m + self.cfg.stall_m, self.mission.offset_m)
+            self.events.append(
+                ("path_detour", {"loop": self.loop_index, "offset_m": round(self._detour_m, 2)})
+            )
         look = self.cfg.waypoint_slow_radius_m
         s0 = self._path_line.project(shapely.Point(float(eta[0]), float(eta[1])))
         p, track = self._path_at(s0 + look)
+        if self._detour_m:
+            # the structure lies to the left of the track: out is to its right
+            p = (
+                p[0] - self._detour_m * math.sin(track),
+                p[1] + self._detour_m * math.cos(track),
+            )
         sway = self.mission.control.horizontal.sway_speed_mps
-        # facing the structure: it lies to the left of the track
+        # facing the structure
         sp = self._goto(eta, (p[0], p[1], loop.depth_m), sway, track - 0.5 * math.pi)
         self.behaviour = "path"
         return self._merge(Setpoint(sp.u, sp.v, _NAN, sp.r, "path"), Setpoint(w=w, source="depth"))
@@ -552,6 +571,7 @@ class CoverageExecutor(Executor):
     def _follow(self, t: float, dt: float, eta: np.ndarray, est: dict[str, Any]) -> np.ndarray:
         loop = self.plan.loops[self.loop_index]
         p = (float(eta[0]), float(eta[1]))
+        self._t_now = t
         self._travelled += math.hypot(p[0] - self._last_p[0], p[1] - self._last_p[1])
         self._last_p = p
         if t - self._t_loop > self._loop_timeout(loop):
@@ -589,7 +609,6 @@ class CoverageExecutor(Executor):
         front = est.get("front", UNDETECTED)
         right = est.get("right", UNDETECTED)
         w = self.depth_hold.step(loop.depth_m, float(eta[2]), dt)
-        self._t_now = t
         if not self._tracking and self._stalled(t, p):
             self._begin_tracking("stalled", self.cfg.stall_path_m)
         if self._tracking and not self._path_found(front):

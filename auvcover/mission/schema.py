@@ -84,7 +84,7 @@ class ExecutorConfig:
     )
     stall_s: float = field(
         30.0,
-        doc="a following vehicle (navigation estimate) that has moved less than stall_m in this long is stalled, held by the safety filter against rock its sonar does not see or caught in a pocket: it flies the loop's planned path (path_start, reason stalled)",
+        doc="a following vehicle (navigation estimate) that has moved less than stall_m in this long is stalled, held by the safety filter against rock its sonar does not see or caught in a pocket: it flies the loop's planned path (path_start, reason stalled); stalled on the path itself, it flies it stall_m farther out per stall, up to Ω (path_detour)",
         gt=0.0,
     )
     stall_m: float = field(

@@ -7,8 +7,9 @@ levels (:mod:`.levels`) → slicing (:mod:`.slicing`) → offset paths and edge 
 → estimates.
 
 Default launch point: the surface above the deepest point of the prior (the deepest grid
-node, or the centroid of the deepest mesh triangle). On a seabed that is open water, whatever
-the file's extent and origin; set ``launch_ne_m`` to plan from a real launch site.
+node; on a mesh, the deepest seabed seen from the surface with open water
+``LAUNCH_CLEAR_M`` around it). On a seabed that is open water, whatever the file's extent
+and origin; set ``launch_ne_m`` to plan from a real launch site.
 """
 
 from __future__ import annotations
@@ -35,14 +36,50 @@ __all__ = ["plan", "default_launch", "start_heading", "cone_bias", "cone_bias_wa
 log = logging.getLogger(__name__)
 
 
-def default_launch(bathy: Bathymetry) -> np.ndarray:
-    """(2,) float: (north, east) above the deepest point of the prior [m]."""
+#: open water kept around the default launch point of a mesh [m]: the hull's half diagonal
+#: and the safety margin, rounded up
+LAUNCH_CLEAR_M = 2.0
+
+
+def default_launch(bathy: Bathymetry, *, spacing_m: float = 0.5) -> np.ndarray:
+    """(2,) float: (north, east) above the deepest point of the prior [m].
+
+    On a grid, the deepest node. A mesh is looked at from the surface: rays cast straight
+    down on a ``spacing_m`` lattice over its extent find the seabed a vehicle would dive to
+    (the deepest triangle may be a pile's buried foot or the underside of an overhang), and
+    the launch is where that seabed, taken at its shallowest within ``LAUNCH_CLEAR_M``, is
+    deepest: open water around the hull on the way down.
+    """
     if bathy.is_grid:
         i, j = np.unravel_index(np.nanargmax(bathy.depth), bathy.depth.shape)
         return np.array([bathy.north[i], bathy.east[j]], dtype=float)
-    tri = bathy.mesh.triangles
-    k = int(np.argmax(tri[:, :, 2].mean(axis=1)))
-    return tri[k, :, :2].mean(axis=0).astype(float)
+    from scipy.ndimage import minimum_filter
+
+    from ..raycast import MeshRayCaster
+
+    mesh = bathy.mesh
+    lo, hi = mesh.bounds
+    step = max(spacing_m, float(max(hi[:2] - lo[:2])) / 400.0)
+    n = np.arange(lo[0], hi[0] + 0.5 * step, step)
+    e = np.arange(lo[1], hi[1] + 0.5 * step, step)
+    nn, ee = np.meshgrid(n, e, indexing="ij")
+    top = float(lo[2]) - 1.0
+    origins = np.column_stack([nn.ravel(), ee.ravel(), np.full(nn.size, top)])
+    down = np.tile([0.0, 0.0, 1.0], (nn.size, 1))
+    r = MeshRayCaster(mesh.vertices, mesh.faces).cast(origins, down, float(hi[2] - top) + 1.0)
+    depth = (top + r).reshape(nn.shape)
+    if not np.isfinite(depth).any():  # nothing below the lattice: the old rule
+        tri = mesh.triangles
+        k = int(np.argmax(tri[:, :, 2].mean(axis=1)))
+        return tri[k, :, :2].mean(axis=0).astype(float)
+    # a hole in the mesh (no hit) is no water column: counted as the top
+    depth = np.where(np.isfinite(depth), depth, top)
+    k = int(math.ceil(LAUNCH_CLEAR_M / step))
+    yy, xx = np.mgrid[-k : k + 1, -k : k + 1]
+    disc = np.hypot(yy, xx) * step <= LAUNCH_CLEAR_M
+    around = minimum_filter(depth, footprint=disc, mode="constant", cval=top)
+    i, j = np.unravel_index(int(np.argmax(around)), around.shape)
+    return np.array([n[i], e[j]], dtype=float)
 
 
 def start_heading(path: np.ndarray) -> float:

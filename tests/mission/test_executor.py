@@ -358,3 +358,32 @@ def test_a_follower_moving_at_the_sway_speed_never_stalls():
     _start_following(ex)
     kinds = _follow_circle(ex, 15.0, 0.9)
     assert "path_start" not in kinds
+
+
+def test_stalled_on_the_path_it_steps_out():
+    """Held in place on the path too: one path_detour of stall_m per stall, up to Ω, and
+    the setpoint turns outward (away from the island at the origin)."""
+    m = _circle_mission()
+    cfg = m.executor
+    ex = CoverageExecutor(m)
+    t = _start_following(ex)
+    loop = m.plan.loops[0]
+    eta = np.array([loop.start[0], loop.start[1], 10.0, loop.start_heading_rad])
+    ex.follower.lost = True
+    blind = {"front": Est(detected=False), "right": Est(detected=False)}
+    ex.step(t, 0.5, eta, blind)
+    assert ex.behaviour == "path"
+    nu0 = ex.step(t + 0.5, 0.5, eta, blind)
+    steps = int(3 * cfg.stall_s / 0.5) + 40
+    offsets = []
+    for k in range(steps):
+        nu = ex.step(t + 1.0 + 0.5 * k, 0.5, eta, blind)
+        offsets += [d["offset_m"] for kind, d in ex.events if kind == "path_detour"]
+        ex.events.clear()
+    assert offsets[:3] == [1.0, 2.0, 3.0]
+    # facing north at the south of the island: out is south, i.e. astern (surge < 0)
+    assert nu[0] < nu0[0] - 0.1
+    # capped at Ω = 5 m
+    for k in range(int(4 * cfg.stall_s / 0.5)):
+        ex.step(t + 200.0 + 0.5 * k, 0.5, eta, blind)
+    assert ex._detour_m == pytest.approx(m.offset_m)
