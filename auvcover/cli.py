@@ -269,7 +269,7 @@ def plan_cmd(
         None,
         "--launch-n-m",
         metavar="M",
-        help="Launch point north, local [m] (default: above the deepest point).",
+        help="Launch point north, local [m] (default: above the deepest seabed seen from the surface, with open water around it).",
     ),
     launch_e_m: float | None = typer.Option(
         None, "--launch-e-m", metavar="M", help="Launch point east, local [m]."
