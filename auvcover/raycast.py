@@ -61,10 +61,14 @@ class MeshRayCaster:
             query="DISTANCE",
         )
 
+    def _local(self, origins: np.ndarray) -> np.ndarray:
+        """(k, 3) float32: ``origins`` NED shifted by ``-offset`` for Embree."""
+        return (np.asarray(origins, dtype=float).reshape(-1, 3) - self.offset).astype(np.float32)
+
     def cast(self, origins: np.ndarray, dirs: np.ndarray, max_range: float) -> np.ndarray:
         """Ranges [m] of rays from ``origins`` (k, 3) NED along unit ``dirs`` (k, 3); ``inf``
         where nothing is hit within ``max_range``."""
-        o = (np.asarray(origins, dtype=float).reshape(-1, 3) - self.offset).astype(np.float32)
+        o = self._local(origins)
         if o.shape[0] == 0:
             return np.empty(0)
         tfar = self.cast_tfar(o, dirs, max_range)
@@ -83,7 +87,7 @@ class MeshRayCaster:
         normals : (k, 3) float, unit face normals (sign as the mesh's winding; NaN where
             nothing is hit).
         """
-        o = (np.asarray(origins, dtype=float).reshape(-1, 3) - self.offset).astype(np.float32)
+        o = self._local(origins)
         if o.shape[0] == 0:
             return np.empty(0), np.empty((0, 3))
         out = self.scene.run(

@@ -35,12 +35,12 @@ The prior limits the approach (``s_max >= 0``) and pushes back only from deeper 
 may be wrong by the navigation's drift, and backing away from where it wrongly puts rock
 would fight the follower; but above or below the sonar's plane no sensor sees the rock to
 push back, and with an approach limit alone the noise of the navigation and the velocity
-loop ratchets the hull in, one small step at a time. The commanded velocity plus the estimated water
-current (in the body frame) is the predicted ground velocity; each violated constraint
-removes its excess along ``n`` (a few passes of sequential projection over the tightest
-points), then the DOFs are saturated. Yaw rate is left alone. Along a clean wall at δ the
-sway is perpendicular to ``n`` and the surge's approach is far below ``s_max``: the follower
-is not slowed.
+loop ratchets the hull in, one small step at a time. The commanded velocity plus the
+estimated water current (in the body frame) is the predicted ground velocity; each violated
+constraint removes its excess along ``n`` (a few passes of sequential projection over the
+tightest points), then the DOFs are saturated. Yaw rate is left alone. Along a clean wall
+at δ the sway is perpendicular to ``n`` and the surge's approach is far below ``s_max``: the
+follower is not slowed.
 
 **Current.** The water current is estimated as the DVL's ground velocity minus the water
 velocity the low-level controller's first-order model predicts from the commands, low-passed

@@ -65,8 +65,8 @@ Coverage missions (``type: coverage``), states and rules:
     path is then flown at least ``executor.stall_path_m`` (reason ``stalled``). Stalled on
     the path itself (rock the prior does not have, held off by the filter), the vehicle
     flies it ``stall_m`` farther out per stall, up to Ω (``path_detour``). The prior
-    is the one map of the whole loop the vehicle has; the loop's closure rules go on counting meanwhile. From an
-    abandoned loop the vehicle first returns to the loop's end along its planned path
+    is the one map of the whole loop the vehicle has; the loop's closure rules go on
+    counting meanwhile. From an abandoned loop the vehicle first returns to the loop's end along its planned path
     (``way_back``), since the next transit, or the ascent after the last loop, was planned
     from there.
 ``surface``
@@ -318,7 +318,6 @@ class CoverageExecutor(Executor):
         self._detour_m = 0.0
         self._track_until_m = 0.0
         self._stall_ref: tuple[float, tuple[float, float]] = (0.0, (0.0, 0.0))
-        self._t_now = 0.0
         self._begin_transit(0, 0.0, first=True)
 
     # -- transit / dive -------------------------------------------------------------------
@@ -465,18 +464,18 @@ class CoverageExecutor(Executor):
                 },
             )
         )
-        self._t_now = t
-        self._stall_ref = (t, self._p0)
         if reason:
-            self._begin_tracking(reason)
+            self._begin_tracking(t, reason)
+        else:
+            self._stall_ref = (t, self._p0)
 
-    def _begin_tracking(self, reason: str, at_least_m: float = 0.0) -> None:
+    def _begin_tracking(self, t: float, reason: str, at_least_m: float = 0.0) -> None:
         """Fly the loop's planned path until the sonar finds the profile again (and the
         vehicle has gone ``at_least_m`` along it)."""
         self._tracking = True
         self._track_until_m = self._travelled + at_least_m
         self._detour_m = 0.0
-        self._stall_ref = (self._t_now, self._last_p)
+        self._stall_ref = (t, self._last_p)
         self.follower.reset()
         self.events.append(("path_start", {"loop": self.loop_index, "reason": reason}))
 
@@ -504,28 +503,21 @@ class CoverageExecutor(Executor):
         p = pa if a == s else line.interpolate(s)
         return (p.x, p.y), math.atan2(pb.y - pa.y, pb.x - pa.x)
 
-    def _path_found(self, front: Any) -> bool:
+    def _path_found(self, t: float, front: Any) -> bool:
         """While on the path: the front region sees a frontal profile, so the follower
         takes over again (``path_end``)."""
         f = self.follower
         if self._travelled < self._track_until_m or not f.frontal(front):
             return False
         self._tracking = False
-        self._detour_m = 0.0
-        self._stall_ref = (self._t_now, self._last_p)
+        self._stall_ref = (t, self._last_p)
         f.reset()
         self.events.append(("path_end", {"loop": self.loop_index, "d_m": round(front.d, 3)}))
         return True
 
     def _track_path(self, loop: Loop, eta: np.ndarray, w: float) -> np.ndarray:
         """Along the loop's planned path (Ω off the prior: the line the plan checked for
-        clearance) facing the structure at the sway speed; ``_detour_m`` farther out after
-        stalls on it (rock the prior does not have, held off by the safety filter)."""
-        if self._stalled(self._t_now, self._last_p) and self._detour_m < self.mission.offset_m:
-            self._detour_m = min(self._detour_m + self.cfg.stall_m, self.mission.offset_m)
-            self.events.append(
-                ("path_detour", {"loop": self.loop_index, "offset_m": round(self._detour_m, 2)})
-            )
+        clearance) facing the structure at the sway speed, ``_detour_m`` farther out."""
         look = self.cfg.waypoint_slow_radius_m
         s0 = self._path_line.project(shapely.Point(float(eta[0]), float(eta[1])))
         p, track = self._path_at(s0 + look)
@@ -571,7 +563,6 @@ class CoverageExecutor(Executor):
     def _follow(self, t: float, dt: float, eta: np.ndarray, est: dict[str, Any]) -> np.ndarray:
         loop = self.plan.loops[self.loop_index]
         p = (float(eta[0]), float(eta[1]))
-        self._t_now = t
         self._travelled += math.hypot(p[0] - self._last_p[0], p[1] - self._last_p[1])
         self._last_p = p
         if t - self._t_loop > self._loop_timeout(loop):
@@ -605,13 +596,19 @@ class CoverageExecutor(Executor):
                 return np.zeros(4)
             # the recovery circle did not find the profile again: back to the loop's path
             self.events.append(("profile_lost", {"loop": self.loop_index}))
-            self._begin_tracking("profile_lost")
+            self._begin_tracking(t, "profile_lost")
         front = est.get("front", UNDETECTED)
         right = est.get("right", UNDETECTED)
         w = self.depth_hold.step(loop.depth_m, float(eta[2]), dt)
         if not self._tracking and self._stalled(t, p):
-            self._begin_tracking("stalled", self.cfg.stall_path_m)
-        if self._tracking and not self._path_found(front):
+            self._begin_tracking(t, "stalled", self.cfg.stall_path_m)
+        if self._tracking and not self._path_found(t, front):
+            if self._stalled(t, p) and self._detour_m < self.mission.offset_m:
+                # held on the path too (rock the prior does not have): farther out
+                self._detour_m = min(self._detour_m + self.cfg.stall_m, self.mission.offset_m)
+                self.events.append(
+                    ("path_detour", {"loop": self.loop_index, "offset_m": round(self._detour_m, 2)})
+                )
             self.offset_m = self.follower.offset_m
             self.d_est_m = self.e_hf_m = self.slope_rad = _NAN
             return self._track_path(loop, eta, w)
@@ -620,7 +617,7 @@ class CoverageExecutor(Executor):
         self.follower.events.clear()
         if self.follower.mode == RECOVERY and self._path_recovery:
             # the profile is lost: the planned path, not the circle (control.horizontal.recovery)
-            self._begin_tracking("recovery")
+            self._begin_tracking(t, "recovery")
             return self._track_path(loop, eta, w)
         self.behaviour = self.follower.mode
         self.offset_m = self.follower.offset_m

@@ -53,10 +53,15 @@ def _follow_circle(ex: CoverageExecutor, radius: float, turns: float, dt: float 
     return kinds
 
 
+def _start_pose(loop: Loop) -> np.ndarray:
+    """The pose (north, east, depth, heading) at the loop's start point, facing the structure."""
+    return np.array([loop.start[0], loop.start[1], 10.0, loop.start_heading_rad])
+
+
 def _start_following(ex: CoverageExecutor) -> float:
     """Put ``ex`` into following its first loop at t = 99 s; returns that time."""
     loop = ex.plan.loops[0]
-    eta = np.array([loop.start[0], loop.start[1], 10.0, loop.start_heading_rad])
+    eta = _start_pose(loop)
     ex._begin_follow(99.0, eta)
     ex.events.clear()
     return 99.0
@@ -103,7 +108,7 @@ def test_transit_then_approach_then_follow():
     ex = CoverageExecutor(m)
     assert ex.state == "dive" and ex.reset_map
     loop = m.plan.loops[0]
-    eta = np.array([loop.start[0], loop.start[1], 10.0, loop.start_heading_rad])
+    eta = _start_pose(loop)
     ex.step(50.0, 0.1, eta, {})
     assert ex.state == "approach"
     assert ex.reset_map  # the approach starts from an empty map
@@ -145,7 +150,7 @@ def test_timeouts_scale_with_the_planned_duration():
     loop = m.plan.loops[0]
     planned = loop.length_m / m.control.horizontal.sway_speed_mps  # one lap
     assert planned > 10.0
-    eta = np.array([loop.start[0], loop.start[1], 10.0, loop.start_heading_rad])
+    eta = _start_pose(loop)
     ests = {"front": Est(), "right": Est(detected=False)}
     # a loop is given timeout_factor (3) × its planned duration when that exceeds 10 s
     ex = CoverageExecutor(m)
@@ -256,7 +261,7 @@ def test_lost_profile_flies_the_planned_path_until_it_is_found_again():
     ex = CoverageExecutor(m)
     t = _start_following(ex)
     loop = m.plan.loops[0]
-    eta = np.array([loop.start[0], loop.start[1], 10.0, loop.start_heading_rad])
+    eta = _start_pose(loop)
     ex.follower.lost = True
     nu = ex.step(t + 1.0, 0.1, eta, {"front": Est(detected=False), "right": Est(detected=False)})
     kinds = [k for k, _ in ex.events]
@@ -285,7 +290,7 @@ def test_blind_approach_goes_along_the_path_once_past_where_the_prior_put_the_pr
     m = _circle_mission()
     ex = CoverageExecutor(m)
     loop = m.plan.loops[0]
-    eta = np.array([loop.start[0], loop.start[1], 10.0, loop.start_heading_rad])
+    eta = _start_pose(loop)
     ex.step(50.0, 0.1, eta, {})
     assert ex.state == "approach"
     t = 50.0 + m.executor.approach_wait_sweeps * m.sonar.sector_period_s + 0.1
@@ -330,7 +335,7 @@ def test_a_stalled_follower_flies_the_path_past_the_stall():
     ex = CoverageExecutor(m)
     t0 = _start_following(ex)
     loop = m.plan.loops[0]
-    eta = np.array([loop.start[0], loop.start[1], 10.0, loop.start_heading_rad])
+    eta = _start_pose(loop)
     seen = {"front": Est(d=5.0), "right": Est(detected=False)}
     t = t0
     # moving 0.9 m in stall_s (0.03 m/s): below stall_m = 1 m after the first full window
@@ -368,7 +373,7 @@ def test_stalled_on_the_path_it_steps_out():
     ex = CoverageExecutor(m)
     t = _start_following(ex)
     loop = m.plan.loops[0]
-    eta = np.array([loop.start[0], loop.start[1], 10.0, loop.start_heading_rad])
+    eta = _start_pose(loop)
     ex.follower.lost = True
     blind = {"front": Est(detected=False), "right": Est(detected=False)}
     ex.step(t, 0.5, eta, blind)
