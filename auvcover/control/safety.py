@@ -16,7 +16,9 @@ simulator only *scores* clearance.
 - the returns of the DVL's bottom-looking beams of the last ``altimeter_memory_s``, placed
   with the navigation pose of their ping (seabed, debris and flanks below the sonar plane);
 - the prior surface: a fan of ``prior_rays`` rays from the hull centre cast against the prior
-  mesh out to ``lookahead_m``.
+  mesh out to ``lookahead_m``, the prior moved by its registration to the bottom-looking
+  beams (``prior_register``: the navigation's drift against the seabed, estimated on board;
+  :mod:`auvcover.online.evidence`).
 
 **Constraint.** For each point, ``c`` is its distance to the hull box (length × width ×
 height, body axes) and ``n`` the unit direction from the box to it. Let ``g = c − keep_out``
@@ -28,14 +30,14 @@ the point at ``s``, can stop within ``s · t_r + s² / (2 a)``, with ``a = brake
 max_accel`` and ``t_r = reaction_s`` plus one control step. So the ground speed toward the point is limited to::
 
     s_max(g) = a · (sqrt(t_r² + 2 g / a) − t_r)   for g >= 0
-    s_max(g) = g / t_r                              for g < 0 (sensed points: move away)
+    s_max(g) = g / t_r                              for g < 0 (move away)
 
-The prior limits the approach (``s_max >= 0``) and pushes back only from deeper than
-``prior_retreat_m`` inside its keep-out (``s_max = (g + prior_retreat_m) / t_r`` there): it
-may be wrong by the navigation's drift, and backing away from where it wrongly puts rock
-would fight the follower; but above or below the sonar's plane no sensor sees the rock to
-push back, and with an approach limit alone the noise of the navigation and the velocity
-loop ratchets the hull in, one small step at a time. The commanded velocity plus the
+for every source alike. The prior is registered to the bottom-looking beams before it is
+used (:mod:`auvcover.online.evidence`): the navigation's drift against it, which made
+backing away from where it put rock fight the follower, is estimated and taken out, so it
+pushes back like sensed rock; above or below the sonar's plane nothing else would, and with
+an approach limit alone the noise of the navigation and the velocity loop ratcheted the
+hull in, one small step at a time. The commanded velocity plus the
 estimated water current (in the body frame) is the predicted ground velocity; each violated
 constraint removes its excess along ``n`` (a few passes of sequential projection over the
 tightest points), then the DOFs are saturated. Yaw rate is left alone. Along a clean wall
@@ -111,11 +113,22 @@ class SafetyConfig:
         "would stop the vehicle where there is no rock",
         ge=0.0,
     )
-    prior_retreat_m: float = field(
-        0.3,
-        doc="deeper than this inside the prior's keep-out the vehicle backs away from it as "
-        "from sensed rock (shallower, the prior only stops the approach: a prior off by the "
-        "navigation's drift would otherwise fight the follower)",
+    prior_register: bool = field(
+        True,
+        doc="estimate where the prior lies against the navigation (its shift: the drift of the "
+        "navigation and the prior's own placement error) from the bottom-looking beams' returns, "
+        "and use the prior shifted by it (false: the prior as it is, judged by its misfit only)",
+    )
+    prior_shift_std_m: float = field(
+        1.0,
+        doc="how far the prior may lie from where the navigation puts it at the dive (standard "
+        "deviation per axis; the launch fix and the prior's georeferencing)",
+        gt=0.0,
+    )
+    prior_shift_walk_m: float = field(
+        0.5,
+        doc="how fast that can change: the navigation's drift against the seabed, standard "
+        "deviation gained per square root of an hour [m/√h]",
         ge=0.0,
     )
     prior_misfit_pings: int = field(
@@ -298,16 +311,10 @@ class SafetyFilter:
             normal[inside] = body[inside] / np.maximum(r, 1e-9)[:, None]
             c[inside] = -np.min(self.half - a[inside], axis=1)
         c = c - ev.inflate
-        prior = ev.source == 2
         keep_out = self.margin + self._buffers[ev.source]
         gap = c - keep_out
         s_max = stop_speed(gap, self.accel, self.reaction)
         s_max = np.maximum(s_max, -self.retreat_mps)
-        # the prior stops the approach; it pushes back only from deep inside its keep-out,
-        # where, with no sensor to push, noise and drift would otherwise ratchet the hull in
-        s_max[prior] = np.maximum(
-            s_max[prior], np.minimum(0.0, (gap[prior] + self.cfg.prior_retreat_m) / self.reaction)
-        )
         # the hull point nearest each obstacle point (where a yaw rate moves the hull at it)
         self._contact = np.clip(body, -self.half, self.half)
         return gap, normal, s_max, ev.source

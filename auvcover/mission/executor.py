@@ -38,8 +38,10 @@ Coverage missions (``type: coverage``), states and rules:
     following began*, p0, and the heading there, ψ0 (not the planned start point, which
     lies on the prior's path and may be off the real one). A lap is complete when all of:
 
-    1. the along-track distance travelled since the lap began (sum of estimated horizontal
-       displacements) is at least ``closure_min_fraction`` × the planned loop length;
+    1. the vehicle has been along at least ``closure_min_fraction`` of the loop's planned
+       path this lap: the path is cut into ``PATH_BIN_M`` bins, and a bin is *seen* when the
+       projection of the estimated position on the path sweeps it with the vehicle within Ω
+       of the path (see :meth:`CoverageExecutor._progress`);
     2. the track has left the start neighbourhood: at some time during the lap it was farther
        than 2 × ``closure_radius_m`` from p0;
     3. the vehicle is back: either within ``closure_radius_m`` of p0, or it crosses the *start
@@ -48,7 +50,11 @@ Coverage missions (``type: coverage``), states and rules:
 
     (1) keeps a loop that passes near its own start from closing early, (2) keeps the first
     metres of the lap from counting, and the gate in (3) catches a return that misses the
-    closure circle (different offset on the way back, navigation drift). ``executor.laps``
+    closure circle (different offset on the way back, navigation drift). **(choice)** A lap
+    is also complete when the whole path has been seen with the vehicle beyond the gate's
+    reach (farther than 2 × ``closure_radius_m`` from p0): following began off the path and
+    comes back along another line (a real face away from where the prior put it). Near p0
+    the gate decides, so a lap ends where it began (in a tank, after its last corner's turn). ``executor.laps``
     laps are flown per closed loop. An open edge (``closed: false``) is followed until the
     estimated position is within ``closure_radius_m`` of the path's last point (after (1) with
     half the fraction and (2)), or until the follower gives up its recovery circle (the
@@ -59,12 +65,17 @@ Coverage missions (``type: coverage``), states and rules:
     towards the point ``waypoint_slow_radius_m`` ahead of its projection on the path, at the
     sway speed and depth hold, facing the structure (the path's direction less 90°), until
     the front region sees a frontal profile (``path_end``), when the follower takes over
-    again. **(choice)** The same when the follower is stalled: it has moved less than
-    ``executor.stall_m`` in ``executor.stall_s`` (the safety filter holding it off rock the
-    sonar's plane does not show while the follower's δ pulls it back, or a pocket); the
-    path is then flown at least ``executor.stall_path_m`` (reason ``stalled``). Stalled on
-    the path itself (rock the prior does not have, held off by the filter), the vehicle
-    flies it ``stall_m`` farther out per stall, up to Ω (``path_detour``). The prior
+    again. **(choice)** The same when the follower is stalled: in ``executor.stall_s`` it has
+    seen less than ``executor.stall_m`` of path it had not seen this lap. Held in place (the
+    safety filter holding it off rock the sonar's plane does not show while the follower's
+    δ pulls it back), in a pocket, or going round and round a block that the plan's hull
+    band joins to the next (it moves, but over path it has already been along). Farther
+    than Ω from the path during the window it follows a face the plan does not have, and
+    the path is no way on from there: only moving less than ``stall_m`` counts. The path
+    is then flown until ``executor.stall_path_m`` of path not yet seen has been (reason
+    ``stalled``). Stalled on the path itself (its projection advanced less than ``stall_m``:
+    rock the prior does not have, held off by the filter), the vehicle flies it ``stall_m``
+    farther out per stall, up to Ω (``path_detour``). The prior
     is the one map of the whole loop the vehicle has; the loop's closure rules go on
     counting meanwhile. From an abandoned loop the vehicle first returns to the loop's end along its planned path
     (``way_back``), since the next transit, or the ascent after the last loop, was planned
@@ -124,6 +135,11 @@ __all__ = [
 
 STATES = ("dive", "approach", "follow", "transit", "surface", "done", "aborted")
 _NAN = float("nan")
+#: the planned path's progress bins [m] (loop closure and stalls, see ``follow``)
+PATH_BIN_M = 0.1
+#: the progress along the path is updated each time the vehicle has moved this far [m]
+#: (a projection on a 3.8 km loop's path costs 1.5 ms: not every 0.1 s step)
+PROGRESS_STEP_M = 0.25
 
 
 @dataclass(frozen=True)
@@ -316,8 +332,16 @@ class CoverageExecutor(Executor):
         self._way_up = np.empty((0, 3))
         self._tracking = False
         self._detour_m = 0.0
-        self._track_until_m = 0.0
-        self._stall_ref: tuple[float, tuple[float, float]] = (0.0, (0.0, 0.0))
+        # progress along the loop's planned path (see _progress)
+        self._seen = np.zeros(1, dtype=bool)
+        self._seen_n = 0
+        self._new_bins = 0
+        self._track_until_bins = 0
+        self._advance_m = 0.0
+        self._s_prev = 0.0
+        self._prog_p = (0.0, 0.0)
+        self._away = False
+        self._stall_ref: tuple[float, int, float, tuple[float, float]] = (0.0, 0, 0.0, (0.0, 0.0))
         self._begin_transit(0, 0.0, first=True)
 
     # -- transit / dive -------------------------------------------------------------------
@@ -448,6 +472,11 @@ class CoverageExecutor(Executor):
         self._t_loop = t
         loop = self.plan.loops[self.loop_index]
         self._path_line = shapely.LineString(np.asarray(loop.path, dtype=float))
+        self._seen = np.zeros(max(1, math.ceil(self._path_line.length / PATH_BIN_M)), bool)
+        self._new_bins = 0
+        self._advance_m = 0.0
+        self._prog_p = (float(eta[0]), float(eta[1]))
+        self._s_prev = self._path_line.project(shapely.Point(self._prog_p))
         self._tracking = False
         # plain floats: the closure test runs every step
         self._p0 = (float(eta[0]), float(eta[1]))
@@ -467,28 +496,81 @@ class CoverageExecutor(Executor):
         if reason:
             self._begin_tracking(t, reason)
         else:
-            self._stall_ref = (t, self._p0)
+            self._restart_stall_window(t)
 
     def _begin_tracking(self, t: float, reason: str, at_least_m: float = 0.0) -> None:
         """Fly the loop's planned path until the sonar finds the profile again (and the
-        vehicle has gone ``at_least_m`` along it)."""
+        vehicle has come past ``at_least_m`` of path it had not yet been along this lap)."""
         self._tracking = True
-        self._track_until_m = self._travelled + at_least_m
+        self._track_until_bins = self._new_bins + math.ceil(at_least_m / PATH_BIN_M)
         self._detour_m = 0.0
-        self._stall_ref = (t, self._last_p)
+        self._restart_stall_window(t)
         self.follower.reset()
         self.events.append(("path_start", {"loop": self.loop_index, "reason": reason}))
 
-    def _stalled(self, t: float, p: tuple[float, float]) -> bool:
-        """The follower has moved less than ``stall_m`` over the last ``stall_s`` (by the
-        navigation estimate): held by the safety filter against rock the sonar's plane does
-        not show (the follower's δ pulls it back as fast as the filter pushes it off), or
-        caught in a pocket. Checked once per ``stall_s`` window."""
-        t0, p0 = self._stall_ref
+    def _progress(self, p: tuple[float, float], closed: bool) -> None:
+        """Progress along the loop's planned path, from the navigation estimate ``p``.
+
+        The path is cut into ``PATH_BIN_M`` bins. A step of ``p``'s projection on the path
+        (from the last one) moves ``_advance_m`` on by its signed length, and marks the bins
+        it sweeps *seen* this lap while ``p`` is within Ω of the path (between the path and
+        the prior's profile, or as far outside: the real structure is within Ω of where the
+        prior puts it). A step longer than Ω is the projection jumping to another part of
+        the path (across a neck the plan's hull band closed), not motion along it, and
+        counts for neither. Updated every ``PROGRESS_STEP_M`` of motion."""
+        if math.hypot(p[0] - self._prog_p[0], p[1] - self._prog_p[1]) < PROGRESS_STEP_M:
+            return
+        self._prog_p = p
+        line = self._path_line
+        pt = shapely.Point(p)
+        s = line.project(pt)
+        omega = self.mission.offset_m
+        length = line.length
+        ds = s - self._s_prev
+        if closed:
+            ds = (ds + 0.5 * length) % length - 0.5 * length
+        near = line.distance(pt) <= omega
+        self._away = self._away or not near
+        if abs(ds) <= omega:
+            self._advance_m += ds
+            if near:
+                n = len(self._seen)
+                lo, hi = sorted((self._s_prev, self._s_prev + ds))
+                i0, i1 = int(lo // PATH_BIN_M), int(hi // PATH_BIN_M) + 1
+                idx = np.arange(i0, i1) % n if closed else np.arange(max(i0, 0), min(i1, n))
+                new = int(np.count_nonzero(~self._seen[idx]))
+                if new:
+                    self._seen[idx] = True
+                    self._seen_n += new
+                    self._new_bins += new
+        self._s_prev = s
+
+    def _restart_stall_window(self, t: float) -> None:
+        self._stall_ref = (t, self._new_bins, self._advance_m, self._last_p)
+        self._away = False
+
+    def _stalled(self, t: float) -> bool:
+        """No progress along the planned path over the last ``stall_s`` (checked once per
+        window). Following: less than ``stall_m`` of path not seen before this lap, i.e.
+        held in place by the safety filter against rock the sonar's plane does not show
+        (the follower's δ pulls it back as fast as the filter pushes it off), caught in a
+        pocket, or going round a part of the structure it has already followed (a block the
+        plan's hull band joins to the next). Away from the path (farther than Ω at some time
+        in the window) the follower is on a face the plan does not have, where the path is
+        no way on: there only moving less than ``stall_m`` counts. On the path: its
+        projection advanced less than ``stall_m``."""
+        t0, n0, a0, p0 = self._stall_ref
         if t - t0 < self.cfg.stall_s:
             return False
-        self._stall_ref = (t, p)
-        return math.hypot(p[0] - p0[0], p[1] - p0[1]) < self.cfg.stall_m
+        away = self._away
+        self._restart_stall_window(t)
+        cfg = self.cfg
+        if self._tracking:
+            return self._advance_m - a0 < cfg.stall_m
+        if (self._new_bins - n0) * PATH_BIN_M >= cfg.stall_m:
+            return False
+        p = self._last_p
+        return not away or math.hypot(p[0] - p0[0], p[1] - p0[1]) < cfg.stall_m
 
     def _path_at(self, s: float) -> tuple[tuple[float, float], float]:
         """The point of the loop's path at arc length ``s`` [m] (wrapped on a closed loop,
@@ -507,10 +589,10 @@ class CoverageExecutor(Executor):
         """While on the path: the front region sees a frontal profile, so the follower
         takes over again (``path_end``)."""
         f = self.follower
-        if self._travelled < self._track_until_m or not f.frontal(front):
+        if self._new_bins < self._track_until_bins or not f.frontal(front):
             return False
         self._tracking = False
-        self._stall_ref = (t, self._last_p)
+        self._restart_stall_window(t)
         f.reset()
         self.events.append(("path_end", {"loop": self.loop_index, "d_m": round(front.d, 3)}))
         return True
@@ -535,6 +617,8 @@ class CoverageExecutor(Executor):
 
     def _begin_lap(self, t: float) -> None:
         self._travelled = 0.0
+        self._seen[:] = False
+        self._seen_n = 0
         self._left = False
         self._last_p = self._p0
         self._lat_prev = 0.0
@@ -551,11 +635,16 @@ class CoverageExecutor(Executor):
         self._lat_prev = lat
         if not self._left:
             return False
+        seen = self._seen_n / len(self._seen)
+        if seen >= 1.0 and dist > 2.0 * cfg.closure_radius_m:
+            # the whole planned path has been seen this lap, and the vehicle is beyond the
+            # start gate's reach: the gate cannot close it
+            return True
         if loop.closed:
-            if self._travelled < cfg.closure_min_fraction * loop.length_m:
+            if seen < cfg.closure_min_fraction:
                 return False
             return dist <= cfg.closure_radius_m or crossed
-        if self._travelled < 0.5 * cfg.closure_min_fraction * loop.length_m:
+        if seen < 0.5 * cfg.closure_min_fraction:
             return False
         end = loop.path[-1]
         return math.hypot(p[0] - end[0], p[1] - end[1]) <= cfg.closure_radius_m
@@ -565,6 +654,7 @@ class CoverageExecutor(Executor):
         p = (float(eta[0]), float(eta[1]))
         self._travelled += math.hypot(p[0] - self._last_p[0], p[1] - self._last_p[1])
         self._last_p = p
+        self._progress(p, loop.closed)
         if t - self._t_loop > self._loop_timeout(loop):
             self.events.append(("loop_timeout", {"loop": self.loop_index, "lap": self.lap}))
             self._next_loop(t, way_back=self._way_back(loop, eta))
@@ -577,13 +667,14 @@ class CoverageExecutor(Executor):
                         "loop": self.loop_index,
                         "lap": self.lap,
                         "travelled_m": round(self._travelled, 1),
+                        "path_seen": round(self._seen_n / len(self._seen), 3),
                     },
                 )
             )
             self.lap += 1
             if not loop.closed or self.lap >= self.cfg.laps:
                 self.completed_loops += 1
-                self._next_loop(t)
+                self._next_loop(t, way_back=self._way_back_if_off_end(loop, eta))
                 return np.zeros(4)
             self._begin_lap(t)
         if self.follower.lost:
@@ -592,7 +683,7 @@ class CoverageExecutor(Executor):
                     ("loop_complete", {"loop": self.loop_index, "lap": self.lap, "edge_end": True})
                 )
                 self.completed_loops += 1
-                self._next_loop(t)
+                self._next_loop(t, way_back=self._way_back_if_off_end(loop, eta))
                 return np.zeros(4)
             # the recovery circle did not find the profile again: back to the loop's path
             self.events.append(("profile_lost", {"loop": self.loop_index}))
@@ -600,10 +691,10 @@ class CoverageExecutor(Executor):
         front = est.get("front", UNDETECTED)
         right = est.get("right", UNDETECTED)
         w = self.depth_hold.step(loop.depth_m, float(eta[2]), dt)
-        if not self._tracking and self._stalled(t, p):
+        if not self._tracking and self._stalled(t):
             self._begin_tracking(t, "stalled", self.cfg.stall_path_m)
         if self._tracking and not self._path_found(t, front):
-            if self._stalled(t, p) and self._detour_m < self.mission.offset_m:
+            if self._stalled(t) and self._detour_m < self.mission.offset_m:
                 # held on the path too (rock the prior does not have): farther out
                 self._detour_m = min(self._detour_m + self.cfg.stall_m, self.mission.offset_m)
                 self.events.append(
@@ -650,6 +741,17 @@ class CoverageExecutor(Executor):
         if len(back) > 2:
             back = np.asarray(shapely.simplify(shapely.LineString(back), 1.0).coords)
         return np.column_stack([back, np.full(len(back), loop.depth_m)])
+
+    def _way_back_if_off_end(self, loop: Loop, eta: np.ndarray) -> np.ndarray | None:
+        """:meth:`_way_back` for a finished loop that did not end within
+        ``closure_radius_m`` of its planned end (closed by the whole path seen, following
+        begun elsewhere than planned, an edge whose profile ended early), else None. Under a
+        breakwater's overhang the straight line from there to the next start rose into rock
+        (dev breakwater 9, Ω 3 m: closed 9.5 m from the loop's end)."""
+        end = loop.path[-1]
+        if math.hypot(float(eta[0]) - end[0], float(eta[1]) - end[1]) <= self.cfg.closure_radius_m:
+            return None
+        return self._way_back(loop, eta)
 
     def _next_loop(self, t: float, way_back: np.ndarray | None = None) -> None:
         nxt = self.loop_index + 1

@@ -75,24 +75,26 @@ class ExecutorConfig:
     )
     closure_min_fraction: float = field(
         0.8,
-        doc="…and has travelled at least this fraction of the planned loop length",
+        doc="…and has been along at least this fraction of the planned path this lap (within Ω of it; the whole path seen closes the lap without the start)",
         gt=0.0,
-        le=2.0,
+        le=1.0,
     )
     waypoint_tolerance_m: float = field(
         0.5, doc="a transit waypoint is reached within this distance", gt=0.0
     )
     stall_s: float = field(
         30.0,
-        doc="a following vehicle (navigation estimate) that has moved less than stall_m in this long is stalled, held by the safety filter against rock its sonar does not see or caught in a pocket: it flies the loop's planned path (path_start, reason stalled); stalled on the path itself, it flies it stall_m farther out per stall, up to Ω (path_detour)",
+        doc="a following vehicle (navigation estimate) that has come along less than stall_m of planned path not yet seen this lap in this long is stalled (held by the safety filter against rock its sonar does not see, caught in a pocket, or going round what it has already followed; farther than Ω from the path, moving less than stall_m): it flies the loop's planned path (path_start, reason stalled); on the path, advancing less than stall_m along it in this long, it flies it stall_m farther out per stall, up to Ω (path_detour)",
         gt=0.0,
     )
     stall_m: float = field(
-        1.0, doc="…moved less than this [m] (following moves sway speed × stall_s)", ge=0.0
+        1.0,
+        doc="…less than this [m] of progress along the path (following makes sway speed × stall_s)",
+        ge=0.0,
     )
     stall_path_m: float = field(
         5.0,
-        doc="after a stall the planned path is flown at least this far before the follower takes over again on a frontal profile",
+        doc="after a stall the planned path is flown until the vehicle has come along at least this much of it not seen before this lap, before the follower takes over again on a frontal profile",
         ge=0.0,
     )
     laps: int = field(1, doc="laps per closed loop", ge=1)

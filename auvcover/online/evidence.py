@@ -12,6 +12,20 @@ The on-line pipeline's stage between mapping and the safety filter
   across the prior's face, above ``prior_max_misfit_m`` and the prior is not used until it
   agrees again).
 
+**The prior is registered to the bottom-looking beams** (``safety.prior_register``). The
+navigation places the prior against the vehicle, and it drifts: 0.33 m at the median of the
+dev runs, more than the prior's keep-out beyond the near-miss line. A return's distance
+across the prior's face, ``ν = n · (hit − q)`` (``q`` where the same beam meets the prior,
+``n`` the face normal there), is what a shift ``s`` of the prior would change by ``n · s``.
+A three-state Kalman filter estimates ``s`` from the returns, beam by beam: the state starts
+at 0 with standard deviation ``prior_shift_std_m`` per axis, gains ``prior_shift_walk_m``
+per √h (random walk), and each return is a measurement ``ν = n · s`` with the noise
+``prior_uncertainty_m``, gated at three standard deviations of its innovation (a return off
+something the prior lacks). Only the components along the normals seen are learnt: over a
+flat seabed the depth, over flanks the horizontal too; the rest stays where it was. The
+prior is then cast and judged shifted by ``s``: the misfit is what the shift cannot
+explain (a coarse prior, a missing rock).
+
 Points are kept in the world frame (NED) at the navigation estimate and refreshed every
 ``safety.update_period_s``; between refreshes the filter re-expresses them in the body frame
 at the current estimate.
@@ -79,6 +93,10 @@ class EvidenceGatherer:
         self._alt_rays: list[tuple[float, np.ndarray, np.ndarray]] = []
         #: how far the prior is from what the bottom-looking beams measure [m] (low-passed)
         self.prior_misfit_m = 0.0
+        #: the prior's estimated shift against the navigation (NED [m]) and its covariance
+        self.prior_shift = np.zeros(3)
+        self._shift_cov = np.eye(3) * cfg.prior_shift_std_m**2
+        self._shift_t = -math.inf
         self.evidence = Evidence.empty()
         self._next_update = -math.inf
 
@@ -94,13 +112,14 @@ class EvidenceGatherer:
             hits = pos + points_body @ rot.T
             self._alt_rays.append((t, o, hits))
             if self._prior is not None:
-                self._check_prior(o, hits)
+                self._check_prior(t, o, hits)
 
-    def _check_prior(self, origin: np.ndarray, hits: np.ndarray) -> None:
-        """Compare a ping's returns with the same beams cast against the prior: the misfit
-        (median distance of the returns to the prior's surface, low-passed over
-        ``prior_misfit_pings`` pings) says how well the prior agrees with the seabed the
-        vehicle measures here.
+    def _check_prior(self, t: float, origin: np.ndarray, hits: np.ndarray) -> None:
+        """Compare a ping's returns with the same beams cast against the prior (shifted by
+        :attr:`prior_shift`): the misfit (median distance of the returns to the prior's
+        surface, low-passed over ``prior_misfit_pings`` pings) says how well the prior
+        agrees with the seabed the vehicle measures here. The distances also register the
+        prior (:meth:`_register`).
 
         The distance is taken across the prior's face, not along the beam: a navigation
         error σ moves a beam's range on a face it meets at incidence θ by σ / cos θ, so on a
@@ -109,16 +128,40 @@ class EvidenceGatherer:
         d = hits - origin
         r_meas = np.linalg.norm(d, axis=1)
         u = d / np.maximum(r_meas, 1e-9)[:, None]
+        # the shifted prior, cast from the origin shifted back
         r_prior, n = self._prior.cast_with_normals(
-            np.tile(origin, (len(u), 1)), u, 2.0 * float(r_meas.max()) + 1.0
+            np.tile(origin - self.prior_shift, (len(u), 1)), u, 2.0 * float(r_meas.max()) + 1.0
         )
         both = np.isfinite(r_prior)
         if both.any():
-            cos_inc = np.abs(np.einsum("ij,ij->i", u[both], n[both]))
-            miss = float(np.median(np.abs(r_prior[both] - r_meas[both]) * cos_inc))
+            # signed distance of each return across the (shifted) prior's face
+            nu = np.einsum("ij,ij->i", n[both], u[both]) * (r_meas[both] - r_prior[both])
+            if self.cfg.prior_register:
+                self._register(t, n[both], nu)
+            miss = float(np.median(np.abs(nu)))
         else:
             miss = float(r_meas.min())  # the prior has nothing where the beams found rock
         self.prior_misfit_m += (miss - self.prior_misfit_m) / self.cfg.prior_misfit_pings
+
+    def _register(self, t: float, normals: np.ndarray, nu: np.ndarray) -> None:
+        """Kalman update of :attr:`prior_shift` from the returns' distances ``nu`` (k,)
+        across the prior's faces of normals ``normals`` (k, 3), beam by beam."""
+        cfg = self.cfg
+        if math.isfinite(self._shift_t):
+            walk = cfg.prior_shift_walk_m**2 / 3600.0 * max(t - self._shift_t, 0.0)
+            self._shift_cov += np.eye(3) * walk
+        self._shift_t = t
+        s0 = self.prior_shift.copy()
+        r2 = cfg.prior_uncertainty_m**2
+        for h, z in zip(normals, nu, strict=True):
+            innov = float(z - h @ (self.prior_shift - s0))
+            ph = self._shift_cov @ h
+            var = float(h @ ph) + r2
+            if innov * innov > 9.0 * var:
+                continue  # a return off something the prior does not have
+            gain = ph / var
+            self.prior_shift = self.prior_shift + gain * innov
+            self._shift_cov = self._shift_cov - np.outer(gain, ph)
 
     @property
     def prior_trusted(self) -> bool:
@@ -169,7 +212,8 @@ class EvidenceGatherer:
             inf.append(np.zeros(len(p)))
         if self._prior is not None and self.prior_trusted:
             d = self._prior_dirs
-            r = self._prior.cast(np.tile(pos, (len(d), 1)), d, self.reach)
+            # the prior shifted by its registration: cast from the position shifted back
+            r = self._prior.cast(np.tile(pos - self.prior_shift, (len(d), 1)), d, self.reach)
             hit = np.isfinite(r)
             if hit.any():
                 loc = pos + d[hit] * r[hit, None]

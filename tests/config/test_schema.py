@@ -82,3 +82,23 @@ def test_describe_lists_every_leaf():
     keys = [r[0] for r in rows]
     assert "control.horizontal.offset_m" in keys and "control.vertical.offset_m" in keys
     assert all(r[3] for r in rows)
+
+
+@pytest.mark.parametrize(
+    ("section", "key", "says"),
+    [
+        ("executor", "back_off_s", "oracle"),
+        ("safety", "prior_retreat_m", "registered to the bottom-looking beams"),
+    ],
+)
+def test_a_retired_key_says_what_replaced_it_and_where(tmp_path, section, key, says):
+    """A mission written by an older `auvcover plan` names a key that is gone: one error
+    at mission.yaml:SECTION.KEY saying why, and to delete the line."""
+    path = tmp_path / "mission.yaml"
+    path.write_text(f"schema: auvcover/mission/1\nname: old\n{section}:\n  {key}: 0.3\n")
+    with pytest.raises(MissionError) as exc:
+        load_mission(path)
+    text = str(exc.value)
+    assert f"{section}.{key}" in text and "retired key" in text
+    assert says in text and "delete this line" in text
+    assert "\n" not in text

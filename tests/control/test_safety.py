@@ -91,30 +91,22 @@ def test_inside_the_keep_out_it_backs_away_from_sensed_rock():
     assert abs(out[1]) < 1e-9 and out[3] == 0.0
 
 
-def test_the_prior_limits_the_approach_but_never_pushes_back():
-    v, cfg = VehicleConfig(), SafetyConfig()
-    wall = _wall(0.5 * v.length_m + v.safety_margin_m - 0.2, source="prior")
-    f = SafetyFilter(cfg, v, follow_sway_mps=0.3, dt=DT)
-    hover = f.filter(0.0, np.zeros(4), np.zeros(4), np.zeros(3), wall)
-    ahead = f.filter(0.1, np.array([0.3, 0.0, 0.0, 0.0]), np.zeros(4), np.zeros(3), wall)
-    assert hover[0] == 0.0  # no retreat on the prior's word alone
-    assert ahead[0] <= 1e-9  # but no approach either
-    astern = f.filter(0.2, np.array([-0.2, 0.0, 0.0, 0.0]), np.zeros(4), np.zeros(3), wall)
-    assert astern[0] == pytest.approx(-0.2)
-
-
-def test_deep_inside_the_prior_keep_out_it_backs_away():
-    # 0.45 m inside the prior's keep-out (0.15 m past prior_retreat_m): backs off at
-    # 0.15 m / t_r; 0.25 m inside (shallower than prior_retreat_m): holds
+def test_the_registered_prior_pushes_back_like_sensed_rock():
+    """Inside the prior's keep-out the vehicle backs off at the gap over the reaction time,
+    as from a map cell (the prior is registered to the bottom beams before it is used);
+    outside it, it only limits the approach."""
     v, cfg = VehicleConfig(), SafetyConfig()
     keep_out = 0.5 * v.length_m + v.safety_margin_m + cfg.prior_uncertainty_m
-    f = SafetyFilter(cfg, v, follow_sway_mps=0.3, dt=DT)
-    deep = f.filter(0.0, np.zeros(4), np.zeros(4), np.zeros(3), _wall(keep_out - 0.45, "prior"))
-    g = SafetyFilter(cfg, v, follow_sway_mps=0.3, dt=DT)
-    shallow = g.filter(0.0, np.zeros(4), np.zeros(4), np.zeros(3), _wall(keep_out - 0.25, "prior"))
     t_r = cfg.reaction_s + DT
-    assert -0.15 / t_r * (1 + f._lead) - 0.02 < deep[0] < -0.05
-    assert shallow[0] == 0.0
+    f = SafetyFilter(cfg, v, follow_sway_mps=0.3, dt=DT)
+    inside = f.filter(0.0, np.zeros(4), np.zeros(4), np.zeros(3), _wall(keep_out - 0.15, "prior"))
+    assert -0.15 / t_r * (1 + f._lead) - 0.02 < inside[0] < -0.05
+    g = SafetyFilter(cfg, v, follow_sway_mps=0.3, dt=DT)
+    wall = _wall(keep_out + 0.05, "prior")
+    hover = g.filter(0.0, np.zeros(4), np.zeros(4), np.zeros(3), wall)
+    ahead = g.filter(0.1, np.array([0.3, 0.0, 0.0, 0.0]), np.zeros(4), np.zeros(3), wall)
+    assert hover[0] == 0.0
+    assert 0.0 < ahead[0] < 0.3  # slowed to what stops within 0.05 m
 
 
 def test_a_yaw_rate_that_swings_a_corner_into_the_wall_is_compensated():

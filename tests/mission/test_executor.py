@@ -93,7 +93,9 @@ def test_closure_by_gate_crossing_outside_radius():
     """A return 3 m (> closure_radius 2 m) off the start still closes by the gate."""
     ex = CoverageExecutor(_circle_mission())
     _start_following(ex)
-    ex._travelled = 0.9 * ex.plan.loops[0].length_m
+    n = int(0.9 * len(ex._seen))  # 90 % of the path seen this lap
+    ex._seen[:n] = True
+    ex._seen_n = n
     ex._left = True
     p0, fwd, stbd = (np.array(x) for x in (ex._p0, ex._fwd0, ex._stbd0))
     closed = []
@@ -392,3 +394,106 @@ def test_stalled_on_the_path_it_steps_out():
     for k in range(int(4 * cfg.stall_s / 0.5)):
         ex.step(t + 200.0 + 0.5 * k, 0.5, eta, blind)
     assert ex._detour_m == pytest.approx(m.offset_m)
+
+
+def _circle_pose(radius: float, ang: float) -> np.ndarray:
+    """On the circle of ``radius`` round the island at polar angle ``ang`` (from north),
+    facing the island."""
+    return np.array([radius * math.cos(ang), radius * math.sin(ang), 10.0, ang + math.pi])
+
+
+def test_going_round_what_it_has_already_followed_is_a_stall():
+    """The follower keeps moving (0.3 m/s) but over path it has already been along this
+    lap: back and forth over the first 6 m of the loop (a block the plan's hull band joins
+    to the next, circled again and again). Moving 6 m per 20 s, the old test on motion
+    never fired; with no new path in a stall_s window it flies the path, and the follower
+    takes over again only past stall_path_m of path not seen before, though a frontal
+    profile is in view all along."""
+    m = _circle_mission()
+    cfg = m.executor
+    ex = CoverageExecutor(m)
+    t0 = _start_following(ex)
+    seen = {"front": Est(d=5.0), "right": Est(detected=False)}
+    ang0 = math.atan2(ex._p0[1], ex._p0[0])
+    dt, v = 0.5, 0.3
+    t, k, arc = t0, 0, 0.0
+    while ex.behaviour != "path" and t < t0 + 200.0:
+        k += 1
+        t = t0 + k * dt
+        arc = 6.0 - abs(6.0 - (v * k * dt) % 12.0)  # 0 → 6 → 0 m along the loop, repeated
+        ex.step(t, dt, _circle_pose(15.0, ang0 - arc / 15.0), seen)
+    starts = [d for kind, d in ex.events if kind == "path_start"]
+    assert starts == [{"loop": 0, "reason": "stalled"}]
+    # new path only during the first 20 s: the first window (to t0 + 30) saw 6 m, the
+    # second none
+    assert t == pytest.approx(t0 + 2 * cfg.stall_s, abs=dt + 1e-9)
+    assert ex._seen_n * 0.1 == pytest.approx(6.0, abs=0.25)
+    # along the path from where it is: over the 6 m already seen, then past stall_path_m of
+    # new path before a frontal profile hands back to the follower
+    ex.events.clear()
+    s = arc
+    while s < 6.0 + cfg.stall_path_m - 0.3:
+        s += v * dt
+        t += dt
+        ex.step(t, dt, _circle_pose(15.0, ang0 - s / 15.0), seen)
+        assert ex.behaviour == "path", s
+    for _ in range(4):
+        s += v * dt
+        t += dt
+        ex.step(t, dt, _circle_pose(15.0, ang0 - s / 15.0), seen)
+    assert [kind for kind, _ in ex.events][-1] == "path_end" and ex.behaviour == "follow"
+
+
+def test_a_lap_that_misses_its_start_gate_closes_once_the_whole_path_is_seen():
+    """Following began 4 m inside the path (p0 at radius 11 m) and the lap comes back 3 m
+    outside it (radius 18 m, within Ω = 5 m of the path): 7 m from p0 and beyond the start
+    gate's half-length (4 m), so neither the closure circle nor the gate is met. The lap
+    closes when the whole planned path has been seen, and no earlier."""
+    m = _circle_mission()
+    ex = CoverageExecutor(m)
+    ang0 = math.pi  # the start point, south of the island
+    ex._begin_follow(99.0, _circle_pose(11.0, ang0))
+    ex.events.clear()
+    ex.step(99.5, 0.5, _circle_pose(15.0, ang0), {"front": Est(), "right": Est(detected=False)})
+    dt, v, r = 0.5, 0.3, 18.0
+    closed_at = None
+    for k in range(1, int(1.2 * 2 * math.pi * r / (v * dt))):
+        ang = ang0 - v * dt * k / r
+        ex.step(
+            100.0 + k * dt, dt, _circle_pose(r, ang), {"front": Est(), "right": Est(detected=False)}
+        )
+        if any(kind == "loop_complete" for kind, _ in ex.events):
+            closed_at = (ang0 - ang) / (2 * math.pi)
+            break
+    assert closed_at is not None and closed_at == pytest.approx(1.0, abs=0.01)
+    assert ex.completed_loops == 1
+    # 3 m off the loop's end (> closure_radius_m): back there along the path before the
+    # ascent, which, like a next transit, was planned from it
+    assert "way_back" in [kind for kind, _ in ex.events]
+    assert np.hypot(*(ex._way_up[-1, :2] - m.plan.loops[0].path[-1])) < 1e-6
+
+
+def test_away_from_the_path_only_standing_still_is_a_stall():
+    """Following 8 m outside the path (farther than Ω = 5 m: a face the plan does not have)
+    sees no path, but the follower moves on: no stall over three windows, where the path
+    would be no way on. Stopped there, it stalls after one window."""
+    m = _circle_mission()
+    cfg = m.executor
+    ex = CoverageExecutor(m)
+    ang0 = math.pi
+    ex._begin_follow(99.0, _circle_pose(23.0, ang0))
+    ex.events.clear()
+    seen = {"front": Est(d=5.0), "right": Est(detected=False)}
+    dt, v, r = 0.5, 0.3, 23.0
+    t = 99.0
+    for k in range(1, int(3 * cfg.stall_s / dt) + 2):
+        t = 99.0 + k * dt
+        ex.step(t, dt, _circle_pose(r, ang0 - v * dt * k / r), seen)
+    assert "path_start" not in [kind for kind, _ in ex.events]
+    assert ex._seen_n == 0
+    stop = _circle_pose(r, ang0 - v * (t - 99.0) / r)
+    for k in range(1, int(2 * cfg.stall_s / dt) + 2):
+        ex.step(t + k * dt, dt, stop, seen)
+    assert [d for kind, d in ex.events if kind == "path_start"] == [
+        {"loop": 0, "reason": "stalled"}
+    ]

@@ -1,5 +1,6 @@
 """The evidence gatherer's trust in the prior: judged across the prior's face, so navigation
-drift over a steep flank keeps a right prior, and a prior off the rock is still dropped."""
+drift over a steep flank keeps a right prior, and a prior off the rock is still dropped; the
+prior's registration to the bottom-looking beams learns a drift and moves the prior by it."""
 
 from __future__ import annotations
 
@@ -34,9 +35,13 @@ def _flank(slope_deg: float, shift_n_m: float = 0.0) -> trimesh.Trimesh:
 
 def _misfit(prior: trimesh.Trimesh, truth: trimesh.Trimesh, pings: int = 60) -> float:
     """Fly ``pings`` DVL pings at a point 2.5 m above the flank (navigation exact: the
-    difference between prior and truth stands for either a drift or a prior's error)."""
+    difference between prior and truth stands for either a drift or a prior's error), the
+    prior not registered: the misfit as measured against the prior as it is."""
     g = EvidenceGatherer(
-        SafetyConfig(), (1.5, 1.0, 1.0), sonar_half_beam_rad=math.radians(10), prior_mesh=prior
+        SafetyConfig(prior_register=False),
+        (1.5, 1.0, 1.0),
+        sonar_half_beam_rad=math.radians(10),
+        prior_mesh=prior,
     )
     world = MeshRayCaster(truth.vertices, truth.faces)
     eta = np.array([0.0, 0.0, 7.5, 0.0])
@@ -85,3 +90,84 @@ def test_a_prior_off_the_rock_is_dropped(slope_deg):
     m = _misfit(prior, truth)
     assert m == pytest.approx(1.5 * math.cos(math.radians(slope_deg)), abs=0.05)
     assert m > SafetyConfig().prior_max_misfit_m
+
+
+def _dome(shift=(0.0, 0.0, 0.0)) -> trimesh.Trimesh:
+    """A seamount: a sphere of radius 10 m, its top at 10 m depth, moved by ``shift``."""
+    m = trimesh.creation.icosphere(subdivisions=4, radius=10.0)
+    m.apply_translation(np.array([0.0, 0.0, 20.0]) + np.asarray(shift))
+    return m
+
+
+def _fly_over(g: EvidenceGatherer, truth: trimesh.Trimesh, pings: int = 120) -> None:
+    """Ping the truth from a circle of radius 6 m at 7 m depth round the dome's top (the
+    beams meet its shoulder at varied normals); the navigation is exact, so the prior's
+    difference from the truth stands for a drift."""
+    world = MeshRayCaster(truth.vertices, truth.faces)
+    for k in range(pings):
+        a = 2.0 * math.pi * k / 40.0
+        eta = np.array([6.0 * math.cos(a), 6.0 * math.sin(a), 7.0, 0.0])  # beams: NED axes
+        r = world.cast(np.tile(eta[:3], (4, 1)), _BEAMS, 50.0)
+        hit = np.isfinite(r)
+        g.observe_altimeter(0.2 * k, _BEAMS[hit] * r[hit, None], eta, np.zeros(3))
+
+
+def test_the_prior_is_registered_to_a_drift_and_its_points_moved_by_it():
+    """The navigation drifted 0.4 m south and 0.3 m east against the seabed (the truth lies
+    there from the prior's point of view): the registration learns the shift to 0.03 m,
+    the misfit falls to the beams' residue, and the prior's points the safety filter keeps
+    clear of lie on the true surface."""
+    drift = np.array([-0.4, 0.3, 0.0])
+    truth, prior = _dome(drift), _dome()
+    g = EvidenceGatherer(
+        SafetyConfig(), (1.5, 1.0, 1.0), sonar_half_beam_rad=math.radians(10), prior_mesh=prior
+    )
+    _fly_over(g, truth)
+    assert np.abs(g.prior_shift - drift).max() < 0.03
+    assert g.prior_misfit_m < 0.03 and g.prior_trusted
+    ev = g.gather(30.0, np.array([6.0, 0.0, 7.0, 0.0]), None)
+    pts = ev.points[ev.source == 2]
+    assert len(pts) >= 2
+    to_truth = np.abs(np.linalg.norm(pts - (np.array([0.0, 0.0, 20.0]) + drift), axis=1) - 10.0)
+    assert to_truth.max() < 0.1  # the icosphere's facets are within 0.05 m of the sphere
+    # without the registration the same flight leaves the prior where it was
+    g0 = EvidenceGatherer(
+        SafetyConfig(prior_register=False),
+        (1.5, 1.0, 1.0),
+        sonar_half_beam_rad=math.radians(10),
+        prior_mesh=prior,
+    )
+    _fly_over(g0, truth)
+    assert not g0.prior_shift.any() and g0.prior_misfit_m > 0.2
+
+
+def test_a_flat_seabed_registers_the_depth_only():
+    """Over a flat seabed 1.5 m shallower than the prior only the vertical is observable:
+    the shift's depth is learnt, its horizontal stays 0, and the shifted prior is trusted."""
+    flat = _flank(0.0)
+    prior = trimesh.Trimesh(flat.vertices + [0.0, 0.0, 1.5], flat.faces, process=False)
+    g = EvidenceGatherer(
+        SafetyConfig(), (1.5, 1.0, 1.0), sonar_half_beam_rad=math.radians(10), prior_mesh=prior
+    )
+    _fly_over(g, flat, pings=60)
+    assert g.prior_shift[2] == pytest.approx(-1.5, abs=0.02)
+    assert np.abs(g.prior_shift[:2]).max() < 1e-6
+    assert g.prior_trusted
+
+
+def test_what_no_shift_explains_drops_the_prior():
+    """A prior with a 2 m bank the seabed does not have: the returns on either side cannot
+    be matched by one shift, so the misfit stays above prior_max_misfit_m and the prior is
+    not used."""
+    flat = _flank(0.0)
+    v = flat.vertices.copy()
+    bank = trimesh.creation.box(extents=(60.0, 30.0, 2.0))
+    bank.apply_translation([0.0, 15.0, 9.0])  # its top 2 m above the seabed, east of 0
+    prior = trimesh.util.concatenate([flat, bank])
+    truth = trimesh.Trimesh(v, flat.faces, process=False)
+    g = EvidenceGatherer(
+        SafetyConfig(), (1.5, 1.0, 1.0), sonar_half_beam_rad=math.radians(10), prior_mesh=prior
+    )
+    _fly_over(g, truth)
+    assert g.prior_misfit_m > SafetyConfig().prior_max_misfit_m
+    assert not g.prior_trusted
