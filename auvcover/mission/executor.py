@@ -54,8 +54,8 @@ Coverage missions (``type: coverage``), states and rules:
     is also complete when the whole path has been seen with the vehicle beyond the gate's
     reach (farther than 2 × ``closure_radius_m`` from p0): following began off the path and
     comes back along another line (a real face away from where the prior put it). Near p0
-    the gate decides, so a lap ends where it began (in a tank, after its last corner's turn). ``executor.laps``
-    laps are flown per closed loop. An open edge (``closed: false``) is followed until the
+    the gate decides, so a lap ends where it began (in a tank, after its last corner's
+    turn). ``executor.laps`` laps are flown per closed loop. An open edge (``closed: false``) is followed until the
     estimated position is within ``closure_radius_m`` of the path's last point (after (1) with
     half the fraction and (2)), or until the follower gives up its recovery circle (the
     profile ended). A loop not finished within ``executor.loop_timeout_s`` (or
@@ -472,14 +472,14 @@ class CoverageExecutor(Executor):
         self._t_loop = t
         loop = self.plan.loops[self.loop_index]
         self._path_line = shapely.LineString(np.asarray(loop.path, dtype=float))
-        self._seen = np.zeros(max(1, math.ceil(self._path_line.length / PATH_BIN_M)), bool)
-        self._new_bins = 0
-        self._advance_m = 0.0
-        self._prog_p = (float(eta[0]), float(eta[1]))
-        self._s_prev = self._path_line.project(shapely.Point(self._prog_p))
         self._tracking = False
         # plain floats: the closure test runs every step
         self._p0 = (float(eta[0]), float(eta[1]))
+        self._seen = np.zeros(max(1, math.ceil(self._path_line.length / PATH_BIN_M)), bool)
+        self._new_bins = 0
+        self._advance_m = 0.0
+        self._prog_p = self._p0
+        self._s_prev = self._path_line.project(shapely.Point(self._p0))
         psi0 = float(eta[3])
         self._fwd0 = (math.cos(psi0), math.sin(psi0))
         self._stbd0 = (-math.sin(psi0), math.cos(psi0))
@@ -544,6 +544,16 @@ class CoverageExecutor(Executor):
                     self._seen_n += new
                     self._new_bins += new
         self._s_prev = s
+
+    @property
+    def _seen_fraction(self) -> float:
+        """The share of the loop's planned path seen this lap."""
+        return self._seen_n / len(self._seen)
+
+    def _at_end(self, loop: Loop, p: tuple[float, float]) -> bool:
+        """``p`` is within ``closure_radius_m`` of the loop's planned end."""
+        end = loop.path[-1]
+        return math.hypot(p[0] - end[0], p[1] - end[1]) <= self.cfg.closure_radius_m
 
     def _restart_stall_window(self, t: float) -> None:
         self._stall_ref = (t, self._new_bins, self._advance_m, self._last_p)
@@ -635,7 +645,7 @@ class CoverageExecutor(Executor):
         self._lat_prev = lat
         if not self._left:
             return False
-        seen = self._seen_n / len(self._seen)
+        seen = self._seen_fraction
         if seen >= 1.0 and dist > 2.0 * cfg.closure_radius_m:
             # the whole planned path has been seen this lap, and the vehicle is beyond the
             # start gate's reach: the gate cannot close it
@@ -646,8 +656,7 @@ class CoverageExecutor(Executor):
             return dist <= cfg.closure_radius_m or crossed
         if seen < 0.5 * cfg.closure_min_fraction:
             return False
-        end = loop.path[-1]
-        return math.hypot(p[0] - end[0], p[1] - end[1]) <= cfg.closure_radius_m
+        return self._at_end(loop, p)
 
     def _follow(self, t: float, dt: float, eta: np.ndarray, est: dict[str, Any]) -> np.ndarray:
         loop = self.plan.loops[self.loop_index]
@@ -667,7 +676,7 @@ class CoverageExecutor(Executor):
                         "loop": self.loop_index,
                         "lap": self.lap,
                         "travelled_m": round(self._travelled, 1),
-                        "path_seen": round(self._seen_n / len(self._seen), 3),
+                        "path_seen": round(self._seen_fraction, 3),
                     },
                 )
             )
@@ -748,8 +757,7 @@ class CoverageExecutor(Executor):
         begun elsewhere than planned, an edge whose profile ended early), else None. Under a
         breakwater's overhang the straight line from there to the next start rose into rock
         (dev breakwater 9, Ω 3 m: closed 9.5 m from the loop's end)."""
-        end = loop.path[-1]
-        if math.hypot(float(eta[0]) - end[0], float(eta[1]) - end[1]) <= self.cfg.closure_radius_m:
+        if self._at_end(loop, (float(eta[0]), float(eta[1]))):
             return None
         return self._way_back(loop, eta)
 

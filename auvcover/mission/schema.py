@@ -75,7 +75,7 @@ class ExecutorConfig:
     )
     closure_min_fraction: float = field(
         0.8,
-        doc="…and has been along at least this fraction of the planned path this lap (within Ω of it; the whole path seen closes the lap without the start)",
+        doc="…and has been along at least this fraction of the planned path this lap (within Ω of it); the whole path seen closes the lap beyond the start gate's reach",
         gt=0.0,
         le=1.0,
     )
