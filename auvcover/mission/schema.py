@@ -127,7 +127,7 @@ class ExecutorConfig:
     surface_depth_m: float = field(0.3, doc="the vehicle has surfaced above this depth", gt=0.0)
     log_rate_hz: float = field(
         2.0,
-        doc="rate of the telemetry channels (poses, errors, state, setpoint) and of the scored following error",
+        doc="rate of the telemetry channels (poses, errors, state, setpoint, the prior's registration) and of the scored following error",
         gt=0.0,
     )
     map_cloud_period_s: float = field(

@@ -164,6 +164,16 @@ class EvidenceGatherer:
             self._shift_cov = self._shift_cov - np.outer(gain, ph)
 
     @property
+    def has_prior(self) -> bool:
+        """A prior is on board (its registration is then logged, ``/safety/prior``)."""
+        return self._prior is not None
+
+    @property
+    def prior_shift_std_m(self) -> np.ndarray:
+        """(3,) standard deviation of :attr:`prior_shift` per axis, north, east, down [m]."""
+        return np.sqrt(np.diag(self._shift_cov))
+
+    @property
     def prior_trusted(self) -> bool:
         """The prior agrees with the bottom-looking beams to within ``prior_max_misfit_m``."""
         return self.prior_misfit_m <= self.cfg.prior_max_misfit_m

@@ -25,7 +25,8 @@ Each step of ``dt`` (``executor.dt_s``) runs these stages, in the paper's order:
    re-estimated;
 8. **scoring**: the true hull clearance is checked when due (:mod:`auvcover.sim.scoring`);
    it only scores (near misses, collisions, minimum clearance);
-9. **recording**: telemetry (with the setpoint flown) at ``executor.log_rate_hz``, beams, estimates at the update rate,
+9. **recording**: telemetry (with the setpoint flown and, with a prior on board, its
+   registration) at ``executor.log_rate_hz``, beams, estimates at the update rate,
    occupied cells every ``executor.map_cloud_period_s`` and events.
 
 Determinism: one ``numpy.random.Generator`` per component (:mod:`auvcover.seeds`); no wall
@@ -409,6 +410,11 @@ class StepLoop:
                 },
             )
             self.recorder.setpoint(t1, self.nu_ref)
+            ev = self.stack.evidence
+            if ev.has_prior:
+                self.recorder.prior_registration(
+                    t1, ev.prior_shift, ev.prior_shift_std_m, ev.prior_misfit_m, ev.prior_trusted
+                )
 
     def flush_events(self, at: float) -> None:
         """Count the pending events and log them at ``at``."""

@@ -1,8 +1,9 @@
 """Read an auvcover MCAP log back as a :class:`~auvcover.recording.types.MissionLog`.
 
 Only the channels the arrays need are decoded (telemetry ``/errors`` + ``/state`` + the two
-pose channels, ``/estimation/*``, ``/events``, ``/meta``); the sonar beams, map clouds and
-scene messages are skipped. A file that is missing, not an MCAP, not written by auvcover or
+pose channels, the prior's registration ``/safety/prior`` when the log has it,
+``/estimation/*``, ``/events``, ``/meta``); the sonar beams, map clouds and scene messages
+are skipped. A file that is missing, not an MCAP, not written by auvcover or
 truncated raises :class:`~auvcover.errors.RecordingError`.
 
 Integrity: before a log is read its CRCs are checked (:func:`verify_log`: the data section's
@@ -49,6 +50,7 @@ __all__ = [
 
 MAGIC = b"\x89MCAP0\r\n"
 _ERR_KEYS = ("offset_m", "d_m", "e_hf_m", "slope_rad", "true_d_m", "true_e_m", "clearance_m")
+_PRIOR_KEYS = ("shift_n_m", "shift_e_m", "shift_d_m")
 
 
 def _open_checked(path: Path) -> Any:
@@ -414,11 +416,14 @@ def _read_log_arrays(p: Path, recover: bool, recovery: Recovery) -> MissionLog:
     meta: dict[str, Any] | None = None
     errors: dict[int, dict[str, Any]] = {}
     states: dict[int, dict[str, Any]] = {}
+    priors: dict[int, dict[str, Any]] = {}
     truth: dict[int, tuple[float, float, float, float]] = {}
     nav: dict[int, tuple[float, float, float, float]] = {}
     events: list[Event] = []
     regions: dict[str, list[tuple[int, dict[str, Any]]]] = {}
-    topics_fixed = {reg.META, reg.ERRORS, reg.STATE, reg.TRUTH_POSE, reg.NAV_POSE, reg.EVENTS}
+    #: the per-sample JSON channels (decoded in one json.loads per channel: 3× faster)
+    per_sample = {reg.ERRORS: errors, reg.STATE: states, reg.PRIOR: priors}
+    topics_fixed = {reg.META, *per_sample, reg.TRUTH_POSE, reg.NAV_POSE, reg.EVENTS}
 
     def want(topic: str) -> bool:
         return topic in topics_fixed or topic.startswith("/estimation/")
@@ -433,7 +438,6 @@ def _read_log_arrays(p: Path, recover: bool, recovery: Recovery) -> MissionLog:
         sel = [t for t in topics if want(t)]
     else:
         sel = None
-    # the per-sample JSON channels are decoded in one json.loads per channel (3× faster)
     raw: dict[str, tuple[list[int], list[bytes]]] = {}
     for topic, ns, msg in iter_log_messages(
         p, sel, recover=recover, recovery=recovery, verified=True, json_bytes=True
@@ -441,7 +445,7 @@ def _read_log_arrays(p: Path, recover: bool, recovery: Recovery) -> MissionLog:
         if sel is None and not want(topic):
             continue
         if isinstance(msg, bytes):
-            if topic in (reg.ERRORS, reg.STATE) or topic.startswith("/estimation/"):
+            if topic in per_sample or topic.startswith("/estimation/"):
                 stamps, datas = raw.setdefault(topic, ([], []))
                 stamps.append(ns)
                 datas.append(msg)
@@ -454,10 +458,8 @@ def _read_log_arrays(p: Path, recover: bool, recovery: Recovery) -> MissionLog:
                     f"({type(exc).__name__}): not what auvcover writes",
                     where=str(p),
                 ) from None
-        if topic == reg.ERRORS:
-            errors[ns] = msg
-        elif topic == reg.STATE:
-            states[ns] = msg
+        if topic in per_sample:
+            per_sample[topic][ns] = msg
         elif topic == reg.TRUTH_POSE or topic == reg.NAV_POSE:
             q = msg.pose.orientation
             pos = msg.pose.position
@@ -485,10 +487,8 @@ def _read_log_arrays(p: Path, recover: bool, recovery: Recovery) -> MissionLog:
                 "auvcover writes",
                 where=str(p),
             ) from None
-        if topic == reg.ERRORS:
-            errors.update(zip(stamps, msgs, strict=True))
-        elif topic == reg.STATE:
-            states.update(zip(stamps, msgs, strict=True))
+        if topic in per_sample:
+            per_sample[topic].update(zip(stamps, msgs, strict=True))
         else:
             regions.setdefault(topic[len("/estimation/") :], []).extend(
                 zip(stamps, msgs, strict=True)
@@ -499,6 +499,7 @@ def _read_log_arrays(p: Path, recover: bool, recovery: Recovery) -> MissionLog:
     t = np.array(times, dtype=np.int64) * 1e-9
     err = {k: np.array([_f(errors[ns].get(k)) for ns in times]) for k in _ERR_KEYS}
     st = [states.get(ns, {}) for ns in times]
+    prior = _prior_arrays(priors, times)
     plan = None
     if meta.get("plan"):
         plan = plan_from_mapping(meta["plan"], "meta.plan")
@@ -531,7 +532,34 @@ def _read_log_arrays(p: Path, recover: bool, recovery: Recovery) -> MissionLog:
         regions=tracks,
         meta=meta,
         plan=plan,
+        **prior,
     )
+
+
+def _prior_arrays(priors: dict[int, dict[str, Any]], times: list[int]) -> dict[str, np.ndarray]:
+    """``/safety/prior`` at the telemetry stamps ``times`` (ns): the :class:`MissionLog`
+    fields ``prior_shift`` and ``prior_shift_std_m`` (n, 3), ``prior_misfit_m`` (n,), NaN
+    where not logged, and ``prior_trusted`` (n,) bool, False there."""
+    n = len(times)
+    shift = np.full((n, 3), math.nan)
+    std = np.full((n, 3), math.nan)
+    misfit = np.full(n, math.nan)
+    trusted = np.zeros(n, dtype=bool)
+    if priors:
+        for i, ns in enumerate(times):
+            m = priors.get(ns)
+            if m is None:
+                continue
+            shift[i] = [_f(m.get(k)) for k in _PRIOR_KEYS]
+            std[i] = [_f(x) for x in m.get("shift_std_m") or (None,) * 3]
+            misfit[i] = _f(m.get("misfit_m"))
+            trusted[i] = bool(m.get("trusted", False))
+    return {
+        "prior_shift": shift,
+        "prior_shift_std_m": std,
+        "prior_misfit_m": misfit,
+        "prior_trusted": trusted,
+    }
 
 
 def _topics(p: Path) -> list[str]:

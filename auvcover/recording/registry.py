@@ -37,6 +37,7 @@ __all__ = [
     "ERRORS",
     "STATE",
     "SETPOINT",
+    "PRIOR",
     "INPUT_NAV",
     "INPUT_BEAMS",
     "INPUT_ALTIMETER",
@@ -71,6 +72,9 @@ ERRORS = "/errors"
 STATE = "/state"
 #: the body velocity setpoint the vehicle flew (executor, then safety filter)
 SETPOINT = "/control/setpoint"
+#: the prior's registration to the DVL's bottom-looking beams as the vehicle estimates it
+#: (only in logs of a vehicle with a prior on board: safety enabled and a prior mesh)
+PRIOR = "/safety/prior"
 #: what the on-line stack was fed, at full precision (only in logs written with
 #: ``InputRecorder``, for replay): the navigation estimate after every step, the beam batches
 INPUT_NAV = "/online/nav"
@@ -149,6 +153,32 @@ _JSON_SCHEMAS: dict[str, dict[str, Any]] = {
             "r_radps": {**_NUM, "description": "yaw rate, + clockwise from above [rad/s]"},
         },
         "required": ["u_mps", "v_mps", "w_mps", "r_radps"],
+    },
+    "auvcover.PriorRegistration": {
+        "title": "auvcover.PriorRegistration",
+        "description": "The on-board prior's registration to the DVL's bottom-looking beams at "
+        "the stamp: its estimated shift against the navigation (NED) and how well the shifted "
+        "prior agrees with the returns; what the vehicle knows, no truth",
+        "type": "object",
+        "properties": {
+            "shift_n_m": {**_NUM, "description": "estimated shift of the prior, north [m]"},
+            "shift_e_m": {**_NUM, "description": "estimated shift of the prior, east [m]"},
+            "shift_d_m": {**_NUM, "description": "estimated shift of the prior, down [m]"},
+            "shift_std_m": {
+                "type": "array",
+                "items": _NUM,
+                "description": "standard deviation of the shift, north, east, down [m]",
+            },
+            "misfit_m": {
+                **_NUM,
+                "description": "low-passed misfit of the returns to the shifted prior [m]",
+            },
+            "trusted": {
+                "type": "boolean",
+                "description": "misfit within safety.prior_max_misfit_m: the prior is used",
+            },
+        },
+        "required": ["shift_n_m", "shift_e_m", "shift_d_m", "shift_std_m", "misfit_m", "trusted"],
     },
     "auvcover.NavInput": {
         "title": "auvcover.NavInput",
@@ -273,6 +303,7 @@ CHANNELS: dict[str, ChannelSpec] = {
     ERRORS: _json(ERRORS, "auvcover.Errors"),
     STATE: _json(STATE, "auvcover.State"),
     SETPOINT: _json(SETPOINT, "auvcover.Setpoint"),
+    PRIOR: _json(PRIOR, "auvcover.PriorRegistration"),
     INPUT_NAV: _json(INPUT_NAV, "auvcover.NavInput"),
     INPUT_BEAMS: _json(INPUT_BEAMS, "auvcover.BeamsInput"),
     INPUT_ALTIMETER: _json(INPUT_ALTIMETER, "auvcover.AltimeterInput"),

@@ -62,6 +62,13 @@ class MissionLog:
     regions : region name → :class:`RegionTrack`.
     meta : mission name, type, seed, world source, dt, δ, plan summary, auvcover version.
     plan : the plan that was executed, if any.
+    prior_shift : (n, 3) the on-board prior's estimated shift against the navigation, north,
+        east, down [m] (``/safety/prior``; NaN where not logged: no prior on board, or a log
+        older than the channel). None only for a log built without the reader.
+    prior_shift_std_m : (n, 3) its standard deviation per axis [m], NaN where not logged.
+    prior_misfit_m : (n,) misfit of the bottom-looking beams' returns to the shifted prior
+        [m], NaN where not logged.
+    prior_trusted : (n,) bool, the prior was trusted (False where not logged).
     """
 
     t: np.ndarray
@@ -81,3 +88,7 @@ class MissionLog:
     regions: dict[str, RegionTrack]
     meta: dict[str, Any]
     plan: CoveragePlan | None = None
+    prior_shift: np.ndarray | None = None
+    prior_shift_std_m: np.ndarray | None = None
+    prior_misfit_m: np.ndarray | None = None
+    prior_trusted: np.ndarray | None = None

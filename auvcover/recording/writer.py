@@ -55,6 +55,7 @@ _TF_SPEC = reg.CHANNELS[reg.TF]
 _ERRORS_SPEC = reg.CHANNELS[reg.ERRORS]
 _STATE_SPEC = reg.CHANNELS[reg.STATE]
 _SETPOINT_SPEC = reg.CHANNELS[reg.SETPOINT]
+_PRIOR_SPEC = reg.CHANNELS[reg.PRIOR]
 _SONAR_SPEC = reg.CHANNELS[reg.SONAR]
 
 
@@ -297,6 +298,29 @@ class Recorder:
         u, v, w, r = (float(x) for x in nu[:4])
         doc = {"u_mps": _num(u), "v_mps": _num(v), "w_mps": _num(w), "r_radps": _num(r)}
         self._write(_SETPOINT_SPEC, t, _dumps(doc))
+
+    def prior_registration(
+        self,
+        t: float,
+        shift: np.ndarray,
+        shift_std: np.ndarray,
+        misfit_m: float,
+        trusted: bool,
+    ) -> None:
+        """The on-board prior's registration at ``t`` (``/safety/prior``, rounded like the
+        errors): its estimated shift (3,) and the shift's standard deviations (3,) north,
+        east, down [m], the misfit of the returns to the shifted prior [m] and whether the
+        prior is trusted."""
+        n, e, d = (float(x) for x in shift[:3])
+        doc = {
+            "shift_n_m": _num(n),
+            "shift_e_m": _num(e),
+            "shift_d_m": _num(d),
+            "shift_std_m": [_num(x) for x in shift_std[:3]],
+            "misfit_m": _num(misfit_m),
+            "trusted": bool(trusted),
+        }
+        self._write(_PRIOR_SPEC, t, _dumps(doc))
 
     def beams(
         self,

@@ -348,7 +348,8 @@ def report(
     ``time_per_behaviour_s``, ``time_per_state_s``, ``events``, ``turn90_count``,
     ``recovery_count``, ``profile_lost_s``, ``loops``, ``transits``, ``clearance_m``,
     ``standoff_3d_m`` and ``clearance_3d_m`` (``n, mean, rms, p95, min, max``, or a
-    ``reason``), ``event_log``, ``parameters``.
+    ``reason``), ``event_log``, ``parameters``, ``prior_registration``
+    (:func:`~auvcover.report.metrics.prior_registration`, None without ``/safety/prior``).
     """
     cfg = config or ReportConfig()
     if camera is not None:
@@ -384,6 +385,7 @@ def report(
     doc["events"] = ev
     doc["event_log"] = metrics.event_log(log)
     doc["parameters"] = _parameters(log, cfg)
+    doc["prior_registration"] = metrics.prior_registration(log)
     doc["clearance_m"] = {
         "min": float(clearance.min()) if clearance.size else None,
         "mean": float(clearance.mean()) if clearance.size else None,

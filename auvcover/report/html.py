@@ -10,7 +10,14 @@ import html
 import json
 from typing import Any
 
-__all__ = ["render_html", "headline_rows", "report_notes", "slope_class_rows", "verdict_rows"]
+__all__ = [
+    "render_html",
+    "headline_rows",
+    "prior_rows",
+    "report_notes",
+    "slope_class_rows",
+    "verdict_rows",
+]
 
 _MIME = {"png": "image/png", "svg": "image/svg+xml"}
 
@@ -116,7 +123,36 @@ def headline_rows(doc: dict[str, Any], *, coverage: bool = True) -> list[tuple[s
     rows.append(
         ("min clearance logged by the run [m]", _fmt(doc.get("clearance_m", {}).get("min")))
     )
+    rows += prior_rows(doc)
     return rows
+
+
+def prior_rows(doc: dict[str, Any]) -> list[tuple[str, str]]:
+    """(label, value) rows of the prior's registration (``prior_registration``; none when
+    the log has no ``/safety/prior``): what the vehicle estimated, then the scoring figure
+    against the truth."""
+    pr = doc.get("prior_registration")
+    if not pr:
+        return []
+    shift, std = pr.get("final_shift_m") or [None] * 3, pr.get("final_shift_std_m") or [None] * 3
+    mis = pr.get("misfit_m", {})
+    score = pr.get("scoring", {})
+    return [
+        (
+            "prior registration: final shift N / E / D ± std [m]",
+            " / ".join(f"{_fmt(v, 2)} ± {_fmt(s, 2)}" for v, s in zip(shift, std, strict=True)),
+        ),
+        ("prior registration: max horizontal shift [m]", _fmt(pr.get("max_horizontal_shift_m"))),
+        (
+            "prior misfit [m]: median / max",
+            f"{_fmt(mis.get('median'))} / {_fmt(mis.get('max'))}",
+        ),
+        ("time the prior was not trusted", _pct(pr.get("untrusted_fraction"))),
+        (
+            "scoring (truth): prior shift − true horizontal nav error [m]: final / RMS",
+            f"{_fmt(score.get('shift_error_h_m'))} / {_fmt(score.get('shift_error_h_rms_m'))}",
+        ),
+    ]
 
 
 def slope_class_rows(doc: dict[str, Any]) -> list[list[str]]:

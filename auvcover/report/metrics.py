@@ -17,6 +17,12 @@ summarises too. Time per behaviour weights each sample by the step to the next
 one. Events give the counts of 90° turns (``turn90``) and recoveries (``recovery_start``);
 the time with the profile lost is the following time where the front estimate d̂ is
 missing (region not detecting a profile).
+
+The prior's registration (:func:`prior_registration`, from ``/safety/prior``) is what the
+vehicle estimated: the shift of its prior against the navigation, learnt from the DVL's
+bottom-looking beams. Its ``scoring`` part alone uses the truth: the shift's horizontal
+error against the true horizontal navigation error (est − true), which the shift of an
+exact prior should equal (along the axes the beams observed: a small ``shift_std_m``).
 """
 
 from __future__ import annotations
@@ -42,6 +48,7 @@ __all__ = [
     "track_length",
     "TIMELINE_KINDS",
     "event_log",
+    "prior_registration",
 ]
 
 #: events the report's timeline lists (table, distance plot, top view); ``safety`` is a
@@ -306,3 +313,47 @@ def behaviour_metrics(log: MissionLog) -> dict[str, dict[str, Any]]:
         m = beh == name
         out[name] = {"time_s": secs, **error_metrics(log, m)}
     return out
+
+
+def prior_registration(log: MissionLog) -> dict[str, Any] | None:
+    """The on-board prior's registration over the samples that logged it, or None when the
+    log has none (no prior on board, or a log older than ``/safety/prior``).
+
+    Returns ``samples``; ``final_shift_m`` and ``final_shift_std_m`` (north, east, down [m],
+    the last logged sample); ``max_horizontal_shift_m`` (max of |shift north, east|);
+    ``misfit_m`` (``median``, ``max``); ``untrusted_fraction`` (of the logged time, the
+    prior not trusted); and ``scoring`` (truth): at the last logged sample the true
+    horizontal navigation error ``nav_error_ne_m`` (est − true, north, east) and the shift's
+    error against it ``shift_error_ne_m`` and ``shift_error_h_m`` (its norm), and the RMS
+    of that norm over the logged samples ``shift_error_h_rms_m``.
+    """
+    if log.prior_misfit_m is None or log.prior_shift is None:
+        return None
+    misfit = np.asarray(log.prior_misfit_m, dtype=float)
+    sel = np.isfinite(misfit)
+    if not sel.any():
+        return None
+    shift = np.asarray(log.prior_shift, dtype=float)[sel]
+    std = np.asarray(log.prior_shift_std_m, dtype=float)[sel]
+    trusted = np.asarray(log.prior_trusted, dtype=bool)[sel]
+    dt = sample_durations(log.t)[sel]
+    est = np.asarray(log.est_pose, dtype=float)[sel, :2]
+    nav_err = est - np.asarray(log.true_pose, dtype=float)[sel, :2]
+    err_h = np.linalg.norm(shift[:, :2] - nav_err, axis=1)
+    total = float(dt.sum())
+    return {
+        "samples": int(sel.sum()),
+        "final_shift_m": [float(x) for x in shift[-1]],
+        "final_shift_std_m": [float(x) for x in std[-1]],
+        "max_horizontal_shift_m": float(np.nanmax(np.hypot(shift[:, 0], shift[:, 1]))),
+        "misfit_m": {"median": float(np.median(misfit[sel])), "max": float(misfit[sel].max())},
+        "untrusted_fraction": float(dt[~trusted].sum() / total) if total > 0 else None,
+        "scoring": {
+            "definition": "truth: the shift's horizontal error against the true horizontal "
+            "navigation error (est − true); learnt only along the axes the beams observed",
+            "nav_error_ne_m": [float(x) for x in nav_err[-1]],
+            "shift_error_ne_m": [float(x) for x in shift[-1, :2] - nav_err[-1]],
+            "shift_error_h_m": float(err_h[-1]),
+            "shift_error_h_rms_m": series_stats(err_h)["rms"],
+        },
+    }

@@ -171,7 +171,8 @@ def circle_log(
 
 def write_log(log: MissionLog, path, mesh: trimesh.Trimesh | None = None) -> None:
     """Write ``log`` as an auvcover MCAP with :class:`~auvcover.recording.Recorder` (the
-    channels ``auvcover run`` writes that the reader needs), the world mesh embedded."""
+    channels ``auvcover run`` writes that the reader needs, ``/safety/prior`` at the
+    samples with a finite ``prior_misfit_m``), the world mesh embedded."""
     from ..recording import Recorder
 
     meta = dict(log.meta)
@@ -207,5 +208,13 @@ def write_log(log: MissionLog, path, mesh: trimesh.Trimesh | None = None) -> Non
                     "lap": 0,
                 },
             )
+            if log.prior_misfit_m is not None and np.isfinite(log.prior_misfit_m[i]):
+                rec.prior_registration(
+                    float(t),
+                    log.prior_shift[i],
+                    log.prior_shift_std_m[i],
+                    log.prior_misfit_m[i],
+                    bool(log.prior_trusted[i]),
+                )
         for ev in events[k:]:
             rec.event(ev.t, ev.kind, ev.detail)

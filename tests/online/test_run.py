@@ -6,6 +6,7 @@ import dataclasses
 import hashlib
 import json
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -120,3 +121,45 @@ def test_cli_run_set_overrides_the_mission(repo, tmp_path):
         res = runner.invoke(app, [*args, "--set", bad])
         assert res.exit_code == EXIT_BAD_INPUT and needle in res.output, res.output
         assert "Traceback" not in res.output and not out.exists()
+
+
+def test_the_prior_registration_is_logged_and_tracks_the_navigation_drift(repo, tmp_path):
+    """``/safety/prior`` at the log rate: the shift of the prior the vehicle registered to
+    its bottom-looking beams, which (the prior exact) is the navigation's drift est − true
+    along the axes the beams observed. Measured on the seamount, seed 0, 150 s (over its
+    flanks both horizontal axes are observed): drift (−0.138, 0.357) m, |drift| 0.383 m,
+    shift (−0.115, 0.374) m with std (0.054, 0.045) m, final |shift − drift| 0.028 m
+    horizontally (0.383 m without the registration: the shift would stay 0)."""
+    from auvcover.report.metrics import prior_registration
+
+    m = load_mission(repo / "missions" / "seamount.yaml")
+    run(m, Recorder(tmp_path / "s.mcap"), seed=0, duration_s=150.0)
+    log = read_log(tmp_path / "s.mcap")
+    n = len(log.t)
+    assert n == pytest.approx(150.0 * m.executor.log_rate_hz, abs=1)
+    assert log.prior_shift.shape == log.prior_shift_std_m.shape == (n, 3)
+    # every telemetry sample has its registration
+    assert np.isfinite(log.prior_shift).all() and np.isfinite(log.prior_misfit_m).all()
+    assert log.prior_trusted.all()  # measured: misfit median 0.018 m, max 0.029 m
+    drift = (log.est_pose - log.true_pose)[-1, :2]
+    assert np.linalg.norm(drift) > 0.3  # a drift worth tracking (0.383 m)
+    assert (log.prior_shift_std_m[-1, :2] < 0.1).all()  # both horizontal axes observed
+    err = float(np.linalg.norm(log.prior_shift[-1, :2] - drift))
+    assert err < 0.15  # 0.028 m measured
+    doc = prior_registration(log)
+    assert doc["scoring"]["shift_error_h_m"] == pytest.approx(err)
+    assert doc["final_shift_m"] == pytest.approx(log.prior_shift[-1].tolist())
+    assert doc["untrusted_fraction"] == 0.0
+
+
+def test_no_prior_on_board_no_prior_channel(pier, tmp_path):
+    """Without the safety filter the vehicle has no prior: the log has no ``/safety/prior``
+    and reads with NaN registration arrays."""
+    from auvcover.recording import registry as reg
+    from auvcover.recording.reader import iter_log_messages
+
+    off = dataclasses.replace(pier, safety=dataclasses.replace(pier.safety, enabled=False))
+    run(off, Recorder(tmp_path / "p.mcap"), duration_s=10.0)
+    assert not list(iter_log_messages(tmp_path / "p.mcap", [reg.PRIOR]))
+    log = read_log(tmp_path / "p.mcap")
+    assert len(log.t) and np.isnan(log.prior_shift).all() and not log.prior_trusted.any()

@@ -101,6 +101,57 @@ def test_round_trip(tmp_path):
     assert summary.statistics.channel_message_counts[topics[reg.SONAR].id] == 100
 
 
+def test_a_log_without_the_prior_channel_reads_with_nan_arrays(tmp_path):
+    """A log without ``/safety/prior`` (no prior on board, or older than the channel)."""
+    log = read_log(_write(tmp_path / "a.mcap"))
+    assert log.prior_shift.shape == log.prior_shift_std_m.shape == (50, 3)
+    assert np.isnan(log.prior_shift).all() and np.isnan(log.prior_shift_std_m).all()
+    assert log.prior_misfit_m.shape == (50,) and np.isnan(log.prior_misfit_m).all()
+    assert log.prior_trusted.dtype == bool and not log.prior_trusted.any()
+
+
+def test_prior_registration_round_trip_aligned_with_the_telemetry(tmp_path):
+    """``/safety/prior`` as registered (schema ``auvcover.PriorRegistration``), read back at
+    the telemetry's stamps: NaN where a sample has none, a stamp without telemetry dropped."""
+    path = tmp_path / "p.mcap"
+    eta = np.array([1.0, 2.0, 10.0, 0.0])
+    with Recorder(path) as rec:
+        rec.meta({"name": "t", "type": "coverage", "seed": 3, "dt_s": 0.1, "plan": None})
+        for k in range(4):
+            t = 0.5 * k
+            rec.telemetry(t, eta, eta, {"offset_m": 5.0}, {"state": "follow"})
+            if k != 2:
+                rec.prior_registration(
+                    t,
+                    np.array([0.1 * k, -0.2, 0.012345]),
+                    np.array([0.05, 1.0, math.nan]),
+                    0.02 * k,
+                    k < 3,
+                )
+        rec.prior_registration(0.75, np.zeros(3), np.ones(3), 0.0, True)  # no telemetry then
+    log = read_log(path)
+    np.testing.assert_allclose(
+        log.prior_shift[[0, 1, 3]], [[0.0, -0.2, 0.0123], [0.1, -0.2, 0.0123], [0.3, -0.2, 0.0123]]
+    )
+    assert np.isnan(log.prior_shift[2]).all() and np.isnan(log.prior_misfit_m[2])
+    np.testing.assert_allclose(log.prior_shift_std_m[3], [0.05, 1.0, math.nan])  # NaN → null
+    np.testing.assert_allclose(log.prior_misfit_m[[0, 1, 3]], [0.0, 0.02, 0.06])
+    assert log.prior_trusted.tolist() == [True, True, False, False]
+    with open(path, "rb") as f:
+        summary = make_reader(f).get_summary()
+    ch = next(c for c in summary.channels.values() if c.topic == reg.PRIOR)
+    assert summary.schemas[ch.schema_id].name == "auvcover.PriorRegistration"
+    assert ch.message_encoding == "json"
+    assert set(reg.json_schema("auvcover.PriorRegistration")["required"]) == {
+        "shift_n_m",
+        "shift_e_m",
+        "shift_d_m",
+        "shift_std_m",
+        "misfit_m",
+        "trusted",
+    }
+
+
 def test_byte_identical(tmp_path):
     a = _write(tmp_path / "a.mcap").read_bytes()
     b = _write(tmp_path / "b.mcap").read_bytes()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -39,6 +40,7 @@ def test_report_json_and_passing_gate(circle_mcap, tmp_path):
     assert doc["true_distance_error_m"]["rms"] == pytest.approx(0.2, abs=0.03)
     assert doc["coverage_fraction"] == pytest.approx(1.0, abs=0.02)
     assert doc["mission"]["world_mesh"] == "embedded in the log"
+    assert doc["prior_registration"] is None  # the log has no /safety/prior
     assert json.loads((out / "report.json").read_text()) == doc
     for name in ("distance_slope", "top_view", "view_3d", "error_histograms", "coverage_map"):
         assert (out / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -226,3 +228,64 @@ def test_verdict_block_shows_each_gate(circle_mcap, tmp_path):
     page = (out / "report.html").read_text(encoding="utf-8")
     assert "<td>coverage.fraction&lt;1.01</td>" in page and "<td>FAIL</td>" in page
     assert ">FAIL</span></h2>" in page
+
+
+def test_report_json_has_the_prior_registration(circle, tmp_path):
+    """``/safety/prior`` in the log: ``--json`` carries ``prior_registration`` (what the
+    vehicle estimated, and the shift's error against the true drift as scoring), the
+    terminal table its rows. By hand: the circle log's first 10 samples have no
+    registration; the shift is the true drift est − true plus 0.1 m north; the misfit is
+    0.02 m, 0.4 m (untrusted) over the last 40 samples."""
+    import dataclasses
+
+    from auvcover.report.html import headline_rows
+    from auvcover.report.synthetic import write_log
+
+    n = len(circle.t)
+    drift = circle.est_pose[:, :3] - circle.true_pose[:, :3]
+    shift = drift + [0.1, 0.0, 0.0]
+    shift[:, 2] = 0.02
+    misfit = np.full(n, 0.02)
+    misfit[-40:] = 0.4
+    misfit[:10] = np.nan
+    log = dataclasses.replace(
+        circle,
+        prior_shift=shift,
+        prior_shift_std_m=np.tile([0.05, 0.06, 0.01], (n, 1)),
+        prior_misfit_m=misfit,
+        prior_trusted=misfit < 0.3,
+    )
+    log_path = tmp_path / "prior.mcap"
+    write_log(log, log_path)
+    res = _run(log_path, "-o", tmp_path / "rep", "--json")
+    assert res.exit_code == 0, res.output
+    pr = json.loads(res.stdout)["prior_registration"]
+    assert set(pr) == {
+        "samples",
+        "final_shift_m",
+        "final_shift_std_m",
+        "max_horizontal_shift_m",
+        "misfit_m",
+        "untrusted_fraction",
+        "scoring",
+    }
+    assert pr["samples"] == n - 10
+    # the log rounds to 0.1 mm
+    assert pr["final_shift_m"] == pytest.approx(shift[-1].tolist(), abs=1e-4)
+    assert pr["final_shift_std_m"] == pytest.approx([0.05, 0.06, 0.01])
+    h = np.hypot(shift[10:, 0], shift[10:, 1]).max()
+    assert pr["max_horizontal_shift_m"] == pytest.approx(h, abs=1e-4)
+    assert pr["misfit_m"] == {"median": pytest.approx(0.02), "max": pytest.approx(0.4)}
+    assert pr["untrusted_fraction"] == pytest.approx(40 / (n - 10))  # a uniform log rate
+    sc = pr["scoring"]
+    assert sc["shift_error_ne_m"] == pytest.approx([0.1, 0.0], abs=1e-4)
+    assert sc["shift_error_h_m"] == pytest.approx(0.1, abs=1e-4)
+    assert sc["shift_error_h_rms_m"] == pytest.approx(0.1, abs=1e-4)
+    assert sc["nav_error_ne_m"] == pytest.approx(drift[-1, :2].tolist())
+    assert "truth" in sc["definition"]
+    for v in (*pr["final_shift_m"], pr["max_horizontal_shift_m"], *sc["nav_error_ne_m"]):
+        assert math.isfinite(v)
+    rows = dict(headline_rows(json.loads(res.stdout)))
+    assert rows["time the prior was not trusted"] == f"{100 * 40 / (n - 10):.1f} %"
+    assert rows["prior misfit [m]: median / max"] == "0.020 / 0.400"
+    assert any(k.startswith("scoring (truth)") for k in rows)
