@@ -27,7 +27,10 @@ class WorldConfig:
     )
     prior: PriorConfig = field(default_factory=PriorConfig, doc="prior degradation")
     clearance_rays: int = field(
-        256, doc="rays from the hull centre sampling the hull-to-world clearance", ge=6
+        256,
+        doc="rays from the hull centre sampling how deep the world cuts into the hull in a "
+        "contact (apart, the clearance is exact: box to triangles)",
+        ge=6,
     )
     clearance_search_m: float = field(
         5.0,

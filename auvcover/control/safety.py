@@ -16,7 +16,8 @@ simulator only *scores* clearance.
 - the returns of the DVL's bottom-looking beams of the last ``altimeter_memory_s``, placed
   with the navigation pose of their ping (seabed, debris and flanks below the sonar plane);
 - the prior surface: a fan of ``prior_rays`` rays from the hull centre cast against the prior
-  mesh out to ``lookahead_m``, the prior moved by its registration to the bottom-looking
+  mesh out to ``lookahead_m``, and the prior's point nearest the hull box (exact: on a rough
+  face the nearest rock lies between the rays), the prior moved by its registration to the bottom-looking
   beams (``prior_register``: the navigation's drift against the seabed, estimated on board;
   :mod:`auvcover.online.evidence`).
 

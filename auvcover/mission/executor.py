@@ -42,22 +42,26 @@ Coverage missions (``type: coverage``), states and rules:
        path this lap: the path is cut into ``PATH_BIN_M`` bins, and a bin is *seen* when the
        projection of the estimated position on the path sweeps it with the vehicle within Ω
        of the path (see :meth:`CoverageExecutor._progress`);
-    2. the track has left the start neighbourhood: at some time during the lap it was farther
-       than 2 × ``closure_radius_m`` from p0;
-    3. the vehicle is back: either within ``closure_radius_m`` of p0, or it crosses the *start
+    2. the vehicle is back: either within ``closure_radius_m`` of p0, or it crosses the *start
        gate*, the segment through p0 along ψ0 of half-length 2 × ``closure_radius_m``, in the
        direction of advance (port → starboard side of the gate).
 
-    (1) keeps a loop that passes near its own start from closing early, (2) keeps the first
-    metres of the lap from counting, and the gate in (3) catches a return that misses the
-    closure circle (different offset on the way back, navigation drift). **(choice)** A lap
+    (1) keeps a loop that passes near its own start, and the first metres of the lap, from
+    closing early; the gate in (2) catches a return that misses the closure circle
+    (different offset on the way back, navigation drift). Progress along the path, not a
+    distance from p0, says the vehicle has been round: a loop about a mast or a pile is
+    smaller than any fixed distance (a dev wreck's 3.5 m across went round its path for
+    3500 s without ever being 2 × ``closure_radius_m`` from p0). For the same reason the
+    circle and the gate shrink on a small loop: their radius is ``closure_radius_m`` or half
+    the radius of a circle as long as the loop, whichever is smaller (2 m on a loop 9.4 m
+    round would close it at 0.83 of a turn). **(choice)** A lap
     is also complete when the whole path has been seen with the vehicle beyond the gate's
     reach (farther than 2 × ``closure_radius_m`` from p0): following began off the path and
     comes back along another line (a real face away from where the prior put it). Near p0
     the gate decides, so a lap ends where it began (in a tank, after its last corner's
     turn). ``executor.laps`` laps are flown per closed loop. An open edge (``closed: false``) is followed until the
     estimated position is within ``closure_radius_m`` of the path's last point (after (1) with
-    half the fraction and (2)), or until the follower gives up its recovery circle (the
+    half the fraction), or until the follower gives up its recovery circle (the
     profile ended). A loop not finished within ``executor.loop_timeout_s`` (or
     ``timeout_factor`` × its planned duration, if longer) is abandoned (``loop_timeout``).
     **(choice)** When the follower's recovery circle gives up (``profile_lost``) on a closed
@@ -75,7 +79,10 @@ Coverage missions (``type: coverage``), states and rules:
     is then flown until ``executor.stall_path_m`` of path not yet seen has been (reason
     ``stalled``). Stalled on the path itself (its projection advanced less than ``stall_m``:
     rock the prior does not have, held off by the filter), the vehicle flies it ``stall_m``
-    farther out per stall, up to Ω (``path_detour``). The prior
+    farther out per stall, up to Ω (``path_detour``); stalled Ω out, the loop is blocked
+    (``loop_blocked``): the vehicle leaves it backwards along its path, the way it came,
+    which was free, instead of waiting for the loop's timeout pinned where it stands (a dev
+    pilings run was held among the piles for 3400 s). The prior
     is the one map of the whole loop the vehicle has; the loop's closure rules go on
     counting meanwhile. From an abandoned loop the vehicle first returns to the loop's end along its planned path
     (``way_back``), since the next transit, or the ascent after the last loop, was planned
@@ -629,7 +636,6 @@ class CoverageExecutor(Executor):
         self._travelled = 0.0
         self._seen[:] = False
         self._seen_n = 0
-        self._left = False
         self._last_p = self._p0
         self._lat_prev = 0.0
 
@@ -637,23 +643,22 @@ class CoverageExecutor(Executor):
         cfg = self.cfg
         rx, ry = p[0] - self._p0[0], p[1] - self._p0[1]
         dist = math.hypot(rx, ry)
-        if dist > 2.0 * cfg.closure_radius_m:
-            self._left = True
         lat = rx * self._stbd0[0] + ry * self._stbd0[1]
         along = rx * self._fwd0[0] + ry * self._fwd0[1]
-        crossed = self._lat_prev < 0.0 <= lat and abs(along) <= 2.0 * cfg.closure_radius_m
+        # a tolerance on where the lap returns, small against the loop itself: at most half
+        # the radius of a circle as long as the loop (a mast's loop is a few metres round)
+        radius = min(cfg.closure_radius_m, 0.25 * loop.length_m / math.pi)
+        crossed = self._lat_prev < 0.0 <= lat and abs(along) <= 2.0 * radius
         self._lat_prev = lat
-        if not self._left:
-            return False
         seen = self._seen_fraction
-        if seen >= 1.0 and dist > 2.0 * cfg.closure_radius_m:
+        if seen >= 1.0 and dist > 2.0 * radius:
             # the whole planned path has been seen this lap, and the vehicle is beyond the
             # start gate's reach: the gate cannot close it
             return True
         if loop.closed:
             if seen < cfg.closure_min_fraction:
                 return False
-            return dist <= cfg.closure_radius_m or crossed
+            return dist <= radius or crossed
         if seen < 0.5 * cfg.closure_min_fraction:
             return False
         return self._at_end(loop, p)
@@ -703,7 +708,12 @@ class CoverageExecutor(Executor):
         if not self._tracking and self._stalled(t):
             self._begin_tracking(t, "stalled", self.cfg.stall_path_m)
         if self._tracking and not self._path_found(t, front):
-            if self._stalled(t) and self._detour_m < self.mission.offset_m:
+            if self._stalled(t):
+                if self._detour_m >= self.mission.offset_m:
+                    # held Ω farther out too: no way on along this loop; back the way it came
+                    self.events.append(("loop_blocked", {"loop": self.loop_index, "lap": self.lap}))
+                    self._next_loop(t, way_back=self._way_back(loop, eta, the_way_it_came=True))
+                    return np.zeros(4)
                 # held on the path too (rock the prior does not have): farther out
                 self._detour_m = min(self._detour_m + self.cfg.stall_m, self.mission.offset_m)
                 self.events.append(
@@ -734,19 +744,22 @@ class CoverageExecutor(Executor):
         planned = loop.length_m * laps / self.mission.control.horizontal.sway_speed_mps
         return self._timeout(self.cfg.loop_timeout_s, planned)
 
-    def _way_back(self, loop: Loop, eta: np.ndarray) -> np.ndarray:
+    def _way_back(self, loop: Loop, eta: np.ndarray, the_way_it_came: bool = False) -> np.ndarray:
         """Waypoints (k, 3) back to the end of an abandoned loop along its planned path.
 
         The next transit was planned from the loop's end; from anywhere else a straight
         line to it may cross the structure (a 3.8 km loop round an island, abandoned
         half-way). The path lies Ω off the prior and clear of its seabed, so the vehicle
-        returns along it, the shorter way round for a closed loop, simplified to 1 m.
+        returns along it, the shorter way round for a closed loop, simplified to 1 m; or,
+        ``the_way_it_came`` (a closed loop blocked ahead), backwards to its start, which is
+        its end.
         """
         path = np.asarray(loop.path, dtype=float)
         i = int(np.argmin(np.hypot(path[:, 0] - eta[0], path[:, 1] - eta[1])))
         seg = np.hypot(*np.diff(path, axis=0).T)
         ahead = float(seg[i:].sum())
-        back = path[i::-1] if loop.closed and float(seg[:i].sum()) < ahead else path[i:]
+        backwards = the_way_it_came or float(seg[:i].sum()) < ahead
+        back = path[i::-1] if loop.closed and backwards else path[i:]
         if len(back) > 2:
             back = np.asarray(shapely.simplify(shapely.LineString(back), 1.0).coords)
         return np.column_stack([back, np.full(len(back), loop.depth_m)])

@@ -5,7 +5,8 @@ The on-line pipeline's stage between mapping and the safety filter
 
 - the local map's occupied cells near the hull, with the sonar cone's vertical spread;
 - the returns of the DVL's bottom-looking beams of the last ``altimeter_memory_s``;
-- the prior mesh (the bathymetry the plan was made on), by a fan of rays from the hull,
+- the prior mesh (the bathymetry the plan was made on), by a fan of rays from the hull and
+  its exact nearest point to the hull box,
   except where the map or the bottom-looking beams have seen free water (there the prior
   is wrong: shifted or coarse), and only while it agrees with the seabed the bottom-looking
   beams measure (the same beams cast against the prior: a misfit, the returns' distance
@@ -40,6 +41,7 @@ import numpy as np
 
 from ..angles import sphere_directions, yaw_rotation
 from ..control.safety import Evidence, SafetyConfig
+from ..proximity import MeshProximity
 from ..raycast import MeshRayCaster
 
 __all__ = ["EvidenceGatherer", "OccupiedMap"]
@@ -86,6 +88,9 @@ class EvidenceGatherer:
         self.reach = float(np.linalg.norm(self.half)) + cfg.lookahead_m
         self._prior = (
             None if prior_mesh is None else MeshRayCaster(prior_mesh.vertices, prior_mesh.faces)
+        )
+        self._prior_near = (
+            None if prior_mesh is None else MeshProximity(prior_mesh.vertices, prior_mesh.faces)
         )
         self.max_points = int(max_points)
         self._prior_dirs = sphere_directions(cfg.prior_rays)
@@ -225,8 +230,15 @@ class EvidenceGatherer:
             # the prior shifted by its registration: cast from the position shifted back
             r = self._prior.cast(np.tile(pos - self.prior_shift, (len(d), 1)), d, self.reach)
             hit = np.isfinite(r)
-            if hit.any():
-                loc = pos + d[hit] * r[hit, None]
+            loc = pos + d[hit] * r[hit, None]
+            # and the prior's point nearest the hull box, exactly: on a rough face the
+            # nearest rock lies between the fan's rays (proximity.py)
+            gap, near = self._prior_near.box_distance(
+                pos - self.prior_shift, float(eta_hat[3]), self.half
+            )
+            if near is not None and gap <= cfg.lookahead_m:
+                loc = np.vstack([loc, near + self.prior_shift])
+            if len(loc):
                 if local_map is not None and len(loc):
                     # where the sonar has seen free water the prior is wrong (shifted, coarse):
                     # the sensors overrule it there; unseen places keep the prior's word

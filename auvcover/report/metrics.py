@@ -65,6 +65,7 @@ TIMELINE_KINDS = (
     "ceiling_turn",
     "profile_lost",
     "loop_timeout",
+    "loop_blocked",
     "approach_timeout",
     "way_back",
     "abort",

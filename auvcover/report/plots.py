@@ -86,6 +86,7 @@ _EVENT_STYLE = {
     "ceiling_turn": ("#e377c2", "^", "ceiling turn"),
     "profile_lost": ("#7f7f7f", "x", "profile lost"),
     "loop_timeout": ("#000000", "*", "loop timeout"),
+    "loop_blocked": ("#000000", "*", "loop blocked"),
     "approach_timeout": ("#000000", "*", "approach timeout"),
     "way_back": ("#bcbd22", ">", "way back"),
     "abort": ("#000000", "X", "abort"),

@@ -20,6 +20,7 @@ from ..angles import sphere_directions
 from ..bathymetry.core import Bathymetry
 from ..environment import WorldConfig
 from ..errors import MissingExtraError, SimulationError
+from ..proximity import MeshProximity
 from ..raycast import MeshRayCaster
 
 __all__ = ["World", "load_world", "sphere_directions"]
@@ -76,6 +77,7 @@ class World:
         #: the shift applied before Embree's float32 (n, e, d) [m], as floats
         self.offset_f = tuple(float(x) for x in self._offset)
         self._caster = caster
+        self._proximity = MeshProximity(mesh.vertices, mesh.faces)
         self._clear_dirs = sphere_directions(cfg.clearance_rays)
         nh = cfg.following_rays
         self._fan_h = np.linspace(-0.5 * math.pi, 0.5 * math.pi, nh)
@@ -175,24 +177,33 @@ class World:
         """Distance from the vehicle's hull box to the world.
 
         The hull is the box ``size`` = (length, width, height) [m] centred on the vehicle
-        origin and aligned with the body axes at pose ``eta`` = (n, e, d, psi). Rays in
-        ``cfg.clearance_rays`` near-uniform directions are cast from the hull centre out to
-        the hull's half-diagonal plus ``cfg.clearance_search_m``; the clearance is the
-        smallest distance from a hit point to the box. It is exact for a surface parallel
-        to a hull face and within a few centimetres for an oblique one (tests measure it).
+        origin and aligned with the body axes at pose ``eta`` = (n, e, d, psi). Apart, the
+        distance is exact (:class:`auvcover.proximity.MeshProximity`: box to triangles). A
+        ray fan from the hull centre would miss the nearest rock between its rays on a rough
+        face, by up to 0.35 m with 256 rays (docs/design.md). When the surface cuts into the
+        hull, rays in ``cfg.clearance_rays`` near-uniform directions are cast from the hull
+        centre and the clearance is minus the depth of the deepest hit point inside the box
+        (0 for a contact no ray samples: touching is still a contact).
 
         Returns
         -------
         float
-            Clearance [m]; <= 0 when the surface cuts into the hull (minus the depth of the
-            deepest sampled point inside it); ``cfg.clearance_search_m`` when nothing is
-            within that distance (read it as "at least this much"). A hull entirely inside
-            a solid reads as its distance to the surface, since the surface was crossed
-            (clearance <= 0) on the way in.
+            Clearance [m]; <= 0 when the surface touches or cuts into the hull;
+            ``cfg.clearance_search_m`` when nothing is within that distance (read it as "at
+            least this much"). A hull entirely inside a closed solid reads as its distance
+            to the surface, since the surface was crossed (clearance <= 0) on the way in.
         """
         half = 0.5 * np.asarray(size, dtype=float)
         search = self.cfg.clearance_search_m
-        reach = float(np.linalg.norm(half)) + search
+        d, _ = self._proximity.box_distance(np.asarray(eta[:3], dtype=float), float(eta[3]), half)
+        if d > 0.0:
+            return float(min(d, search))
+        return min(self._penetration(eta, half), 0.0)
+
+    def _penetration(self, eta: np.ndarray, half: np.ndarray) -> float:
+        """Minus the depth [m] of the deepest point of the world inside the hull box that a
+        ray fan from its centre samples (positive: the nearest sampled point is outside)."""
+        reach = float(np.linalg.norm(half)) + self.cfg.clearance_search_m
         c, s = math.cos(eta[3]), math.sin(eta[3])
         db = self._clear_dirs
         dw = np.empty(db.shape, dtype=np.float32)
@@ -202,12 +213,11 @@ class World:
         r = self.cast_local(self._local_origins(eta, len(db)), dw, reach)
         hit = np.isfinite(r)
         if not hit.any():
-            return float(search)
+            return 0.0
         p = np.abs(db[hit] * r[hit, None])
         outside = np.linalg.norm(np.maximum(p - half, 0.0), axis=1)
         inside = np.all(p < half, axis=1)
-        dist = np.where(inside, -np.min(half - p, axis=1), outside)
-        return float(min(dist.min(), search))
+        return float(np.where(inside, -np.min(half - p, axis=1), outside).min())
 
     def following_distance(self, eta: np.ndarray, plane: str, max_range: float) -> float:
         """True distance to the structure in the following plane (for scoring).

@@ -96,13 +96,36 @@ def test_closure_by_gate_crossing_outside_radius():
     n = int(0.9 * len(ex._seen))  # 90 % of the path seen this lap
     ex._seen[:n] = True
     ex._seen_n = n
-    ex._left = True
     p0, fwd, stbd = (np.array(x) for x in (ex._p0, ex._fwd0, ex._stbd0))
     closed = []
     for lat in (-1.0, -0.4, 0.2, 0.8):
         p = p0 - 3.0 * fwd + lat * stbd  # 3 m back from the start, across the gate
         closed.append(ex._closure(ex.plan.loops[0], p))
     assert closed[:3] == [False, False, True]
+
+
+def test_a_loop_smaller_than_the_closure_distances_closes_after_one_turn():
+    """A loop about a mast: path radius 1.5 m (9.4 m round), never farther than 3 m from p0,
+    less than 2 × closure_radius_m (4 m). Progress along the path says when it has been
+    round, and the closure circle shrinks to half the loop's radius (0.75 m): the lap closes
+    at 0.92 of a turn, where the hull is 0.75 m from p0 (2 m would close it at 0.83), once
+    per lap."""
+    ex = CoverageExecutor(_circle_mission(radius_path=1.5, laps=2))
+    _start_following(ex)
+    turns, n, dt = [], int(2.5 * 2 * math.pi * 1.5 / (0.3 * 0.5)), 0.5
+    for k in range(n):
+        ang = math.pi - 0.3 * dt * k / 1.5
+        eta = np.array([1.5 * math.cos(ang), 1.5 * math.sin(ang), 10.0, ang + math.pi])
+        ex.step(100.0 + k * dt, dt, eta, {"front": Est(), "right": Est(detected=False)})
+        if any(kind == "loop_complete" for kind, _ in ex.events):
+            turns.append(0.3 * dt * k / (2 * math.pi * 1.5))
+        ex.events.clear()
+        if ex.state != "follow":
+            break
+    assert len(turns) == 2
+    assert turns[0] == pytest.approx(0.92, abs=0.01)
+    assert turns[1] == pytest.approx(1.92, abs=0.01)
+    assert ex.completed_loops == 1
 
 
 def test_transit_then_approach_then_follow():
@@ -394,6 +417,39 @@ def test_stalled_on_the_path_it_steps_out():
     for k in range(int(4 * cfg.stall_s / 0.5)):
         ex.step(t + 200.0 + 0.5 * k, 0.5, eta, blind)
     assert ex._detour_m == pytest.approx(m.offset_m)
+
+
+def test_stalled_omega_out_the_loop_is_blocked_and_left_the_way_it_came():
+    """Held three quarters round (path index 150 of 200), with the detour at Ω: the next
+    stall gives up the loop (loop_blocked) instead of waiting for its timeout, and the way
+    back runs backwards along the path, the way it came (150 points to the start, not the
+    shorter 50 ahead, which is where it is blocked)."""
+    m = _circle_mission()
+    cfg = m.executor
+    ex = CoverageExecutor(m)
+    t = _start_following(ex)
+    loop = m.plan.loops[0]
+    n, e = loop.path[150]
+    eta = np.array([n, e, 10.0, math.atan2(-e, -n)])
+    ex.follower.lost = True
+    blind = {"front": Est(detected=False), "right": Est(detected=False)}
+    kinds, offsets = [], []
+    for k in range(int(8 * cfg.stall_s / 0.5)):
+        ex.step(t + 0.5 * k, 0.5, eta, blind)
+        kinds += [kind for kind, _ in ex.events]
+        offsets += [d["offset_m"] for kind, d in ex.events if kind == "path_detour"]
+        ex.events.clear()
+        if ex.state != "follow":
+            break
+    assert offsets == [1.0, 2.0, 3.0, 4.0, 5.0]
+    assert kinds.index("loop_blocked") > kinds.index("path_detour")
+    assert ex.state == "surface" and ex.completed_loops == 0
+    back = ex._way_up
+    assert np.hypot(*(back[0, :2] - loop.path[150])) < 1e-6
+    assert np.hypot(*(back[-1, :2] - loop.path[0])) < 1e-6
+    # backwards: the polar angle of the waypoints goes the way the vehicle came
+    ang = np.unwrap(np.arctan2(back[:, 1], back[:, 0]))
+    assert abs(ang[-1] - ang[0]) > 1.3 * math.pi
 
 
 def _circle_pose(radius: float, ang: float) -> np.ndarray:

@@ -1,0 +1,94 @@
+"""Exact distance from the hull box to a triangle mesh, with the Flexible Collision Library.
+
+Shared by the simulator's scoring (the true clearance of the hull to the true world) and by
+the vehicle's safety filter (the nearest point of the prior it planned on): one
+implementation of the box-to-mesh query, through ``python-fcl``'s bounding-volume hierarchy.
+
+A fan of rays from the hull centre samples a surface only where a ray meets it. On a rough
+or ridged face the nearest rock lies between rays, and the fan read the clearance too large:
+over the dev breakwater runs, against this exact query at the same poses, by 0.04-0.06 m at
+the median, 0.10-0.15 m at p90 and up to 0.35 m with the 256 rays of the scoring fan, and by
+0.07 m (median) and 0.18 m (p90) with the 96 rays of the safety filter's prior fan
+(docs/design.md). The query costs about 1 ms on a 150 000-face mesh, no more than the fan.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .errors import MissingExtraError
+
+__all__ = ["MeshProximity"]
+
+
+class MeshProximity:
+    """Distances from an oriented box to a mesh (open or closed: its triangles).
+
+    Parameters
+    ----------
+    vertices : (n, 3) float, NED [m].
+    faces : (f, 3) int.
+
+    The vertices are shifted to the mesh's lower corner (:attr:`offset`) first, as the ray
+    caster does (:class:`auvcover.raycast.MeshRayCaster`): the hierarchy's bounding volumes
+    then stay well conditioned for meshes of kilometres in projected coordinates.
+    """
+
+    def __init__(self, vertices: np.ndarray, faces: np.ndarray) -> None:
+        try:
+            import fcl
+        except ImportError:
+            raise MissingExtraError(
+                "exact hull clearance needs python-fcl", hint="pip install python-fcl"
+            ) from None
+        self._fcl = fcl
+        v = np.asarray(vertices, dtype=float)
+        #: the shift applied before building the hierarchy (n, e, d) [m]
+        self.offset = v.min(axis=0) if len(v) else np.zeros(3)
+        model = fcl.BVHModel()
+        f = np.asarray(faces, dtype=np.int64)
+        model.beginModel(len(v), len(f))
+        model.addSubModel(v - self.offset, f)
+        model.endModel()
+        self._mesh = fcl.CollisionObject(model, fcl.Transform())
+        self._boxes: dict[tuple[float, float, float], object] = {}
+
+    def _box(self, half: np.ndarray, position: np.ndarray, yaw: float) -> object:
+        key = (float(half[0]), float(half[1]), float(half[2]))
+        shape = self._boxes.get(key)
+        if shape is None:
+            shape = self._boxes[key] = self._fcl.Box(*(2.0 * np.asarray(key)))
+        c, s = math.cos(yaw), math.sin(yaw)
+        rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        pos = np.asarray(position, dtype=float) - self.offset
+        return self._fcl.CollisionObject(shape, self._fcl.Transform(rot, pos))
+
+    def box_distance(
+        self, position: np.ndarray, yaw: float, half: np.ndarray
+    ) -> tuple[float, np.ndarray | None]:
+        """Distance [m] from the box of half sizes ``half`` (body axes, yawed by ``yaw``,
+        centred at ``position`` NED) to the mesh, and the mesh's nearest point (NED).
+
+        Returns ``(d, point)`` with ``d > 0`` when apart; ``(0.0, None)`` when the box
+        touches or cuts the mesh (the query gives no depth then: ask the ray fan for it).
+        """
+        box = self._box(np.asarray(half, dtype=float), position, yaw)
+        req = self._fcl.DistanceRequest(enable_nearest_points=True)
+        res = self._fcl.DistanceResult()
+        d = float(self._fcl.distance(box, self._mesh, req, res))
+        if d <= 0.0:
+            return 0.0, None
+        # the pair's order is the library's: the mesh's point is the one off the box
+        p = [np.asarray(q, dtype=float) for q in res.nearest_points]
+        off = [_box_gap(q + self.offset, position, yaw, half) for q in p]
+        return d, p[int(np.argmax(off))] + self.offset
+
+
+def _box_gap(p: np.ndarray, position: np.ndarray, yaw: float, half: np.ndarray) -> float:
+    """Distance of point ``p`` (NED) from the box (outside; 0 on or inside it)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    v = np.asarray(p, dtype=float) - np.asarray(position, dtype=float)
+    body = np.array([c * v[0] + s * v[1], -s * v[0] + c * v[1], v[2]])
+    return float(np.linalg.norm(np.maximum(np.abs(body) - half, 0.0)))
