@@ -14,13 +14,20 @@ the median, 0.10-0.15 m at p90 and up to 0.35 m with the 256 rays of the scoring
 
 from __future__ import annotations
 
+import hashlib
 import math
 
 import numpy as np
 
 from .errors import MissingExtraError
 
-__all__ = ["MeshProximity"]
+__all__ = ["MeshProximity", "mesh_proximity"]
+
+#: built hierarchies by mesh content (a generated world's prior is its truth: one build
+#: serves both, and the seeds of a sweep share a world's); the build is the cost, about
+#: 22 µs a face (3.4 s for 150 000 faces), queries are ~1-3 ms
+_CACHE: dict[bytes, MeshProximity] = {}
+_CACHE_SIZE = 4
 
 
 class MeshProximity:
@@ -54,6 +61,7 @@ class MeshProximity:
         model.endModel()
         self._mesh = fcl.CollisionObject(model, fcl.Transform())
         self._boxes: dict[tuple[float, float, float], object] = {}
+        self._point: object = None
 
     def _box(self, half: np.ndarray, position: np.ndarray, yaw: float) -> object:
         key = (float(half[0]), float(half[1]), float(half[2]))
@@ -80,10 +88,52 @@ class MeshProximity:
         d = float(self._fcl.distance(box, self._mesh, req, res))
         if d <= 0.0:
             return 0.0, None
-        # the pair's order is the library's: the mesh's point is the one off the box
+        # the pair's order and frames are the library's: the mesh's point is the one whose
+        # distance from the box is the distance found
         p = [np.asarray(q, dtype=float) for q in res.nearest_points]
-        off = [_box_gap(q + self.offset, position, yaw, half) for q in p]
-        return d, p[int(np.argmax(off))] + self.offset
+        off = [abs(_box_gap(q + self.offset, position, yaw, half) - d) for q in p]
+        return d, p[int(np.argmin(off))] + self.offset
+
+    def nearest_points(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Distances [m] (k,) of ``points`` (k, 3) NED to the mesh and the mesh's nearest
+        points (k, 3); 0 and the point itself for a point on the surface."""
+        pts = np.asarray(points, dtype=float).reshape(-1, 3) - self.offset
+        fcl = self._fcl
+        if self._point is None:
+            self._point = fcl.CollisionObject(fcl.Sphere(0.0), fcl.Transform())
+        dist = np.zeros(len(pts))
+        near = pts.copy()
+        for i, p in enumerate(pts):
+            self._point.setTranslation(p)
+            req = fcl.DistanceRequest(enable_nearest_points=True)
+            res = fcl.DistanceResult()
+            d = float(fcl.distance(self._point, self._mesh, req, res))
+            if d <= 1e-9:
+                continue
+            # the pair's order and frames are the library's (the sphere's point comes in its
+            # own frame): the mesh's point is the one at the distance found from ``p``
+            a, b = (np.asarray(q, dtype=float) for q in res.nearest_points)
+            da, db = abs(np.linalg.norm(a - p) - d), abs(np.linalg.norm(b - p) - d)
+            dist[i], near[i] = d, (a if da <= db else b)
+        return dist, near + self.offset
+
+
+def mesh_proximity(vertices: np.ndarray, faces: np.ndarray) -> MeshProximity:
+    """A :class:`MeshProximity` for this mesh, built once per content (a small cache)."""
+    v = np.ascontiguousarray(vertices, dtype=float)
+    f = np.ascontiguousarray(faces, dtype=np.int64)
+    h = hashlib.blake2b(digest_size=16)
+    h.update(np.asarray(v.shape, dtype=np.int64).tobytes())
+    h.update(v.tobytes())
+    h.update(f.tobytes())
+    key = h.digest()
+    hit = _CACHE.pop(key, None)
+    if hit is None:
+        hit = MeshProximity(v, f)
+    _CACHE[key] = hit  # the most recent last
+    while len(_CACHE) > _CACHE_SIZE:
+        del _CACHE[next(iter(_CACHE))]
+    return hit
 
 
 def _box_gap(p: np.ndarray, position: np.ndarray, yaw: float, half: np.ndarray) -> float:

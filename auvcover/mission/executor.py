@@ -20,7 +20,13 @@ Coverage missions (``type: coverage``), states and rules:
     within that tolerance, then starts with a cleared local map and hovers for
     ``executor.approach_wait_sweeps`` sonar sweeps before creeping.
     The local map is also reset at the start of each transit: cells of the previous level
-    would only mislead the regions.
+    would only mislead the regions. **(choice)** A transit that comes less than
+    ``executor.stall_m`` closer to its waypoint in ``executor.stall_s`` is held (the safety
+    filter, against what the plan did not have): it turns back along the vehicle's own
+    track since its last approach began, the way in, which was free (``transit_blocked``),
+    then flies the transit's planned waypoints again; held on that way too, the mission is
+    aborted (``transit_blocked``) with the vehicle holding where it is. A dev pilings run
+    left a blocked loop backwards along its path and was held among the piles for 3700 s.
 ``approach``
     At the start point and depth: while the front region detects nothing, creep forward at
     ``executor.approach_speed_mps`` holding the start heading; once it detects a profile, the
@@ -147,6 +153,9 @@ PATH_BIN_M = 0.1
 #: the progress along the path is updated each time the vehicle has moved this far [m]
 #: (a projection on a 3.8 km loop's path costs 1.5 ms: not every 0.1 s step)
 PROGRESS_STEP_M = 0.25
+#: the vehicle's own track since its last approach is kept at this spacing [m] (a transit
+#: held in place retraces it: the way in was free)
+TRAIL_STEP_M = 0.5
 
 
 @dataclass(frozen=True)
@@ -337,6 +346,10 @@ class CoverageExecutor(Executor):
         self.loop_index = 0
         self._surface_heading = plan.loops[0].start_heading_rad
         self._way_up = np.empty((0, 3))
+        #: the navigation estimate's track since the last approach began (TRAIL_STEP_M apart)
+        self._trail: list[tuple[float, float, float]] = []
+        self._retracing = False
+        self._transit_ref = (0.0, math.inf, 0)
         self._tracking = False
         self._detour_m = 0.0
         # progress along the loop's planned path (see _progress)
@@ -377,6 +390,8 @@ class CoverageExecutor(Executor):
             self._wp_i = 0
             self.events.append(("way_back", {"waypoints": len(way_back)}))
         self._t_phase = t
+        self._transit_ref = (t, math.inf, self._wp_i)
+        self._retracing = False
         self.reset_map = True
         self.follower.reset()
         self._clear_following()
@@ -385,7 +400,40 @@ class CoverageExecutor(Executor):
         self.behaviour = state
         self.events.append(("transit_start", {"loop": i, "waypoints": len(self._wp)}))
 
+    def _transit_stalled(self, t: float, eta: np.ndarray) -> bool:
+        """Less than ``stall_m`` closer to the same waypoint in ``stall_s`` (checked once per
+        window): the safety filter holds the vehicle off something its plan did not have."""
+        t0, d0, i0 = self._transit_ref
+        if t - t0 < self.cfg.stall_s:
+            return False
+        d = float(np.linalg.norm(self._wp[self._wp_i] - eta[:3]))
+        self._transit_ref = (t, d, self._wp_i)
+        return i0 == self._wp_i and d0 - d < self.cfg.stall_m
+
+    def _retrace(self, t: float, eta: np.ndarray) -> bool:
+        """A held transit goes back along the vehicle's own track to where its last approach
+        began (the way in was free), then on with the transit's planned waypoints. Held while
+        retracing too, or with no track to retrace, the mission is aborted (``transit_blocked``):
+        the vehicle holds where it is rather than push on. Returns False when aborted."""
+        if self._retracing or len(self._trail) < 2:
+            self.abort(t, "transit_blocked")
+            return False
+        back = np.asarray(self._trail[::-1], dtype=float)
+        if len(back) > 2:
+            back = np.asarray(shapely.simplify(shapely.LineString(back), 0.25).coords)
+        # the planned waypoints still to fly that are not the way back along the path
+        planned = self._waypoints(self.loop_index)
+        rest = planned[1:] if len(planned) > 1 else planned
+        self._wp = np.vstack([back, rest])
+        self._wp_i = 0
+        self._retracing = True
+        self._transit_ref = (t, math.inf, 0)
+        self.events.append(("transit_blocked", {"loop": self.loop_index, "retrace": len(back)}))
+        return True
+
     def _transit(self, t: float, dt: float, eta: np.ndarray, est: dict[str, Any]) -> np.ndarray:
+        if self._transit_stalled(t, eta) and not self._retrace(t, eta):
+            return np.zeros(4)
         loop = self.plan.loops[self.loop_index]
         target = self._wp[self._wp_i]
         pos = eta[:3]
@@ -424,6 +472,7 @@ class CoverageExecutor(Executor):
 
     # -- approach -------------------------------------------------------------------------
     def _begin_approach(self, t: float) -> None:
+        self._trail = []
         self._set_state("approach", t, loop=self.loop_index)
         self.behaviour = "approach"
         self._t_phase = t
@@ -802,6 +851,9 @@ class CoverageExecutor(Executor):
 
     def _step(self, t: float, dt: float, eta: np.ndarray, estimates: dict[str, Any]) -> np.ndarray:
         st = self.state
+        p = (float(eta[0]), float(eta[1]), float(eta[2]))
+        if not self._trail or math.dist(p, self._trail[-1]) >= TRAIL_STEP_M:
+            self._trail.append(p)
         if st in ("dive", "transit"):
             return self._transit(t, dt, eta, estimates)
         if st == "approach":

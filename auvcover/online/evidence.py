@@ -6,18 +6,19 @@ The on-line pipeline's stage between mapping and the safety filter
 - the local map's occupied cells near the hull, with the sonar cone's vertical spread;
 - the returns of the DVL's bottom-looking beams of the last ``altimeter_memory_s``;
 - the prior mesh (the bathymetry the plan was made on), by a fan of rays from the hull and
-  its exact nearest point to the hull box,
-  except where the map or the bottom-looking beams have seen free water (there the prior
-  is wrong: shifted or coarse), and only while it agrees with the seabed the bottom-looking
-  beams measure (the same beams cast against the prior: a misfit, the returns' distance
+  its exact nearest point to the hull box, except where the map or the bottom-looking beams
+  have seen free water (there the prior is wrong: shifted or coarse), and only while it
+  agrees with the seabed the bottom-looking beams measure (a misfit, the returns' distance
   across the prior's face, above ``prior_max_misfit_m`` and the prior is not used until it
   agrees again).
 
 **The prior is registered to the bottom-looking beams** (``safety.prior_register``). The
 navigation places the prior against the vehicle, and it drifts: 0.33 m at the median of the
 dev runs, more than the prior's keep-out beyond the near-miss line. A return's distance
-across the prior's face, ``ν = n · (hit − q)`` (``q`` where the same beam meets the prior,
-``n`` the face normal there), is what a shift ``s`` of the prior would change by ``n · s``.
+across the prior's face, ``ν = n · (hit − q)``, is what a shift ``s`` of the prior would
+change by ``n · s``: ``q`` where the same beam met the prior before its return, ``n`` the
+face normal there; for a return short of the prior's surface, ``q`` the prior's point
+nearest it (exactly) and ``n`` the direction from ``q`` to it.
 A three-state Kalman filter estimates ``s`` from the returns, beam by beam: the state starts
 at 0 with standard deviation ``prior_shift_std_m`` per axis, gains ``prior_shift_walk_m``
 per √h (random walk), and each return is a measurement ``ν = n · s`` with the noise
@@ -41,7 +42,7 @@ import numpy as np
 
 from ..angles import sphere_directions, yaw_rotation
 from ..control.safety import Evidence, SafetyConfig
-from ..proximity import MeshProximity
+from ..proximity import mesh_proximity
 from ..raycast import MeshRayCaster
 
 __all__ = ["EvidenceGatherer", "OccupiedMap"]
@@ -90,7 +91,7 @@ class EvidenceGatherer:
             None if prior_mesh is None else MeshRayCaster(prior_mesh.vertices, prior_mesh.faces)
         )
         self._prior_near = (
-            None if prior_mesh is None else MeshProximity(prior_mesh.vertices, prior_mesh.faces)
+            None if prior_mesh is None else mesh_proximity(prior_mesh.vertices, prior_mesh.faces)
         )
         self.max_points = int(max_points)
         self._prior_dirs = sphere_directions(cfg.prior_rays)
@@ -120,16 +121,22 @@ class EvidenceGatherer:
                 self._check_prior(t, o, hits)
 
     def _check_prior(self, t: float, origin: np.ndarray, hits: np.ndarray) -> None:
-        """Compare a ping's returns with the same beams cast against the prior (shifted by
-        :attr:`prior_shift`): the misfit (median distance of the returns to the prior's
-        surface, low-passed over ``prior_misfit_pings`` pings) says how well the prior
-        agrees with the seabed the vehicle measures here. The distances also register the
-        prior (:meth:`_register`).
+        """Compare a ping's returns with the prior (shifted by :attr:`prior_shift`): the
+        misfit (median distance of the returns to the prior's surface, low-passed over
+        ``prior_misfit_pings`` pings) says how well the prior agrees with the seabed the
+        vehicle measures here. The distances also register the prior (:meth:`_register`).
 
         The distance is taken across the prior's face, not along the beam: a navigation
         error σ moves a beam's range on a face it meets at incidence θ by σ / cos θ, so on a
         steep or rough flank ranges disagree by metres where the prior is right to σ, while
-        a prior shifted off the rock is off by its shift across the face too."""
+        a prior shifted off the rock is off by its shift across the face too. Which face
+        depends on the beam. A beam that met the prior before its return crossed water where
+        the prior has rock: the face it met. A return short of the prior's surface is rock
+        where the prior has water, which says nothing of where across: the prior's point
+        nearest the return. Beyond an edge the beam meets another surface metres away; at a
+        dev wreck's launch one such beam, 22 m long and 1.3 m short of the prior's seabed
+        beyond a hull's edge, pulled the shift 2.5 m off a navigation error of 0.2 m, and the
+        prior was dropped for the whole dive (session 9)."""
         d = hits - origin
         r_meas = np.linalg.norm(d, axis=1)
         u = d / np.maximum(r_meas, 1e-9)[:, None]
@@ -137,16 +144,20 @@ class EvidenceGatherer:
         r_prior, n = self._prior.cast_with_normals(
             np.tile(origin - self.prior_shift, (len(u), 1)), u, 2.0 * float(r_meas.max()) + 1.0
         )
-        both = np.isfinite(r_prior)
-        if both.any():
-            # signed distance of each return across the (shifted) prior's face
-            nu = np.einsum("ij,ij->i", n[both], u[both]) * (r_meas[both] - r_prior[both])
-            if self.cfg.prior_register:
-                self._register(t, n[both], nu)
-            miss = float(np.median(np.abs(nu)))
-        else:
-            miss = float(r_meas.min())  # the prior has nothing where the beams found rock
-        self.prior_misfit_m += (miss - self.prior_misfit_m) / self.cfg.prior_misfit_pings
+        nu = np.einsum("ij,ij->i", n, u) * (r_meas - r_prior)
+        short = ~(r_prior < r_meas)  # no prior before the return (nor any, inf)
+        if short.any():
+            rel = hits[short] - self.prior_shift  # as the unshifted prior sees them
+            dist, near = self._prior_near.nearest_points(rel)
+            nu[short] = dist
+            n[short] = (rel - near) / np.maximum(dist, 1e-9)[:, None]
+        if self.cfg.prior_register:
+            ok = np.isfinite(nu) & (np.abs(nu) > 1e-9)
+            if ok.any():
+                self._register(t, n[ok], nu[ok])
+        self.prior_misfit_m += (
+            float(np.median(np.abs(nu))) - self.prior_misfit_m
+        ) / self.cfg.prior_misfit_pings
 
     def _register(self, t: float, normals: np.ndarray, nu: np.ndarray) -> None:
         """Kalman update of :attr:`prior_shift` from the returns' distances ``nu`` (k,)

@@ -16,7 +16,7 @@ __all__ = ["Event", "RegionTrack", "MissionLog"]
 class Event:
     """A discrete event: ``kind`` in turn90, recovery_start, recovery_resume (the same
     recovery, its front detection having flickered), recovery_end, loop_start,
-    loop_complete, loop_timeout, loop_blocked, transit_start, near_miss, collision, behaviour, state,
+    loop_complete, loop_timeout, loop_blocked, transit_start, transit_blocked, near_miss, collision, behaviour, state,
     ceiling_turn, abort, mission_complete."""
 
     t: float

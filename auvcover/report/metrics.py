@@ -66,6 +66,7 @@ TIMELINE_KINDS = (
     "profile_lost",
     "loop_timeout",
     "loop_blocked",
+    "transit_blocked",
     "approach_timeout",
     "way_back",
     "abort",

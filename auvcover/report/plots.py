@@ -87,6 +87,7 @@ _EVENT_STYLE = {
     "profile_lost": ("#7f7f7f", "x", "profile lost"),
     "loop_timeout": ("#000000", "*", "loop timeout"),
     "loop_blocked": ("#000000", "*", "loop blocked"),
+    "transit_blocked": ("#000000", "v", "transit blocked"),
     "approach_timeout": ("#000000", "*", "approach timeout"),
     "way_back": ("#bcbd22", ">", "way back"),
     "abort": ("#000000", "X", "abort"),

@@ -20,7 +20,7 @@ from ..angles import sphere_directions
 from ..bathymetry.core import Bathymetry
 from ..environment import WorldConfig
 from ..errors import MissingExtraError, SimulationError
-from ..proximity import MeshProximity
+from ..proximity import mesh_proximity
 from ..raycast import MeshRayCaster
 
 __all__ = ["World", "load_world", "sphere_directions"]
@@ -77,7 +77,7 @@ class World:
         #: the shift applied before Embree's float32 (n, e, d) [m], as floats
         self.offset_f = tuple(float(x) for x in self._offset)
         self._caster = caster
-        self._proximity = MeshProximity(mesh.vertices, mesh.faces)
+        self._proximity = mesh_proximity(mesh.vertices, mesh.faces)
         self._clear_dirs = sphere_directions(cfg.clearance_rays)
         nh = cfg.following_rays
         self._fan_h = np.linspace(-0.5 * math.pi, 0.5 * math.pi, nh)

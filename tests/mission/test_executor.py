@@ -452,6 +452,42 @@ def test_stalled_omega_out_the_loop_is_blocked_and_left_the_way_it_came():
     assert abs(ang[-1] - ang[0]) > 1.3 * math.pi
 
 
+def test_a_held_transit_retraces_its_own_track_then_aborts_if_held_again():
+    """Half-way down the dive's first leg the vehicle is held in place (the safety filter,
+    against what the plan did not have): after one stall window it turns back along its own
+    track (transit_blocked, to where it came from), and held there too, the mission aborts
+    (transit_blocked) instead of waiting for its timeout."""
+    m = _circle_mission()
+    cfg = m.executor
+    ex = CoverageExecutor(m)
+    wp = ex._wp
+    blind = {"front": Est(detected=False), "right": Est(detected=False)}
+    t = 0.0
+    for k in range(21):  # along the first leg, 0.5 m a step
+        p = wp[0] + (wp[1] - wp[0]) * (0.5 * k / np.linalg.norm(wp[1] - wp[0]))
+        ex.step(t, 0.5, np.array([*p, 0.0]), blind)
+        t += 0.5
+    held = np.array([*p, 0.0])
+    kinds = []
+    while t < 3 * cfg.stall_s and ex.state == "dive":
+        ex.step(t, 0.5, held, blind)
+        kinds += [k for k, _ in ex.events]
+        ex.events.clear()
+        if "transit_blocked" in kinds:
+            break
+        t += 0.5
+    assert "transit_blocked" in kinds and ex.state == "dive"
+    assert t <= 2 * cfg.stall_s + 10.5 + 1.0
+    # the way back is the track flown, reversed: from where it is held to the launch
+    assert np.linalg.norm(ex._wp[0] - p) < 1e-6
+    # (the first waypoint, where it is held, is reached at once)
+    assert np.linalg.norm(ex._wp[-2] - wp[0]) < 1e-6 and ex._wp_i == 1
+    while ex.state == "dive" and t < 6 * cfg.stall_s:
+        t += 0.5
+        ex.step(t, 0.5, held, blind)
+    assert ex.state == "aborted" and ex.reason == "transit_blocked"
+
+
 def _circle_pose(radius: float, ang: float) -> np.ndarray:
     """On the circle of ``radius`` round the island at polar angle ``ang`` (from north),
     facing the island."""

@@ -155,22 +155,57 @@ def test_a_flat_seabed_registers_the_depth_only():
     assert g.prior_trusted
 
 
-def test_what_no_shift_explains_drops_the_prior():
-    """A prior with a 2 m bank the seabed does not have: the returns on either side cannot
-    be matched by one shift, so the misfit stays above prior_max_misfit_m and the prior is
-    not used."""
-    flat = _flank(0.0)
-    v = flat.vertices.copy()
-    bank = trimesh.creation.box(extents=(60.0, 30.0, 2.0))
-    bank.apply_translation([0.0, 15.0, 9.0])  # its top 2 m above the seabed, east of 0
-    prior = trimesh.util.concatenate([flat, bank])
-    truth = trimesh.Trimesh(v, flat.faces, process=False)
-    g = EvidenceGatherer(
-        SafetyConfig(), (1.5, 1.0, 1.0), sonar_half_beam_rad=math.radians(10), prior_mesh=prior
+def _heightfield(depth) -> trimesh.Trimesh:
+    """A bathymetry surface (one depth per north, east), 0.5 m cells over ±30 m."""
+    g = np.arange(-30.0, 30.01, 0.5)
+    n, e = np.meshgrid(g, g, indexing="ij")
+    v = np.column_stack([n.ravel(), e.ravel(), depth(n, e).ravel()])
+    k = len(g)
+    i = np.arange(k - 1)[:, None] * k + np.arange(k - 1)[None, :]
+    i = i.ravel()
+    faces = np.vstack(
+        [np.column_stack([i, i + k, i + 1]), np.column_stack([i + 1, i + k, i + k + 1])]
     )
-    _fly_over(g, truth)
-    assert g.prior_misfit_m > SafetyConfig().prior_max_misfit_m
-    assert not g.prior_trusted
+    return trimesh.Trimesh(v, faces, process=False)
+
+
+def test_what_no_shift_explains_drops_the_prior():
+    """A prior with a 2 m high block under the quadrant north and east of the origin, which
+    the seabed does not have: flying a circle round the block's corner, the returns over
+    the quadrant are 2 m off the prior and the others on it. The registration moves the
+    block's corner 1.2 m north and east (within the prior's 1 m per axis), which no further
+    shift reconciles: the prior is dropped for 29 % of the flight, over the block, and
+    trusted where it is right. The same flight over a right prior trusts it throughout."""
+
+    def seabed(n, e):
+        return np.full_like(n, 10.0)
+
+    def block(n, e):
+        return np.where((n > 0.25) & (e > 0.25), 8.0, 10.0)
+
+    for prior_depth, trusted_share in ((block, (0.6, 0.8)), (seabed, (1.0, 1.0))):
+        g = EvidenceGatherer(
+            SafetyConfig(),
+            (1.5, 1.0, 1.0),
+            sonar_half_beam_rad=math.radians(10),
+            prior_mesh=_heightfield(prior_depth),
+        )
+        world = MeshRayCaster(*(lambda m: (m.vertices, m.faces))(_heightfield(seabed)))
+        trusted, misfit = [], []
+        for k in range(160):
+            a = 2.0 * math.pi * k / 40.0
+            eta = np.array([6.0 * math.cos(a), 6.0 * math.sin(a), 7.0, 0.0])
+            r = world.cast(np.tile(eta[:3], (4, 1)), _BEAMS, 50.0)
+            g.observe_altimeter(0.2 * k, _BEAMS * r[:, None], eta, np.zeros(3))
+            trusted.append(g.prior_trusted)
+            misfit.append(g.prior_misfit_m)
+        share = float(np.mean(trusted))
+        assert trusted_share[0] <= share <= trusted_share[1]
+        if prior_depth is block:
+            assert max(misfit) > 1.0  # the block's 2 m, low-passed over 10 pings
+            assert np.abs(g.prior_shift[:2]).max() < 1.5  # not shifted off the circle
+        else:
+            assert max(misfit) < 0.01
 
 
 def test_the_prior_point_nearest_the_hull_is_exact_between_the_fan_rays():
@@ -199,3 +234,38 @@ def test_the_prior_point_nearest_the_hull_is_exact_between_the_fan_rays():
     assert nearest(ev.points) == pytest.approx(0.6, abs=1e-3)
     fan = g._prior_dirs * g._prior.cast(np.zeros((96, 3)), g._prior_dirs, g.reach)[:, None]
     assert nearest(fan[np.isfinite(fan).all(axis=1)]) > 0.6 + 0.02
+
+
+def test_a_return_short_of_the_prior_beyond_an_edge_does_not_pull_the_shift():
+    """At the surface over a hull's edge (session 9's dev wreck launch): the navigation puts
+    the prior's hull 0.1 m south of the real one, so one 24 m beam returns off the real
+    hull's top just inside its edge while the same beam against the prior passes the edge
+    and meets the seabed 1.5 m farther. That return is rock where the prior has water, 0.05
+    m from the prior's edge: the shift stays within 0.1 m of the drift at every ping (along
+    the beam's seabed it read 1.3 m across), and the prior is trusted throughout."""
+
+    def scene(edge_n: float) -> trimesh.Trimesh:
+        seabed = _heightfield(lambda n, e: np.full_like(n, 22.0))
+        hull = trimesh.creation.box(extents=(28.5, 40.0, 1.3))
+        hull.apply_translation([edge_n - 14.25, 0.0, 22.0 - 0.65])  # top at 20.7 m
+        return trimesh.util.concatenate([seabed, hull])
+
+    truth, prior = scene(8.5), scene(8.4)
+    world = MeshRayCaster(truth.vertices, truth.faces)
+    g = EvidenceGatherer(
+        SafetyConfig(), (1.5, 1.0, 1.0), sonar_half_beam_rad=math.radians(10), prior_mesh=prior
+    )
+    eta = np.zeros(4)
+    r = world.cast(np.zeros((4, 3)), _BEAMS, 60.0)
+    # the 45° beam meets the real hull's top 0.05 m inside its edge (at n = 8.45 m)
+    assert r[0] == pytest.approx(20.7 / math.cos(math.radians(30)), abs=1e-3)
+    r_prior = MeshRayCaster(prior.vertices, prior.faces).cast(np.zeros((1, 3)), _BEAMS[:1], 60.0)
+    assert r_prior[0] - r[0] == pytest.approx(1.3 / math.cos(math.radians(30)), abs=1e-3)
+    shifts = []
+    for k in range(30):
+        g.observe_altimeter(0.2 * k, _BEAMS * r[:, None], eta, np.zeros(3))
+        shifts.append(g.prior_shift.copy())
+        assert g.prior_trusted
+    shifts = np.array(shifts)
+    assert np.abs(shifts - [0.1, 0.0, 0.0]).max() < 0.1
+    assert g.prior_misfit_m < 0.06

@@ -131,3 +131,18 @@ def test_grid_no_data_is_land_in_the_true_world(tmp_path):
         eta = np.array([50.0, 5.0, d, 0.5 * math.pi])  # west of it, heading east
         dist = world.following_distance(eta, "horizontal", 40.0)
         assert 22.0 < dist < 27.0, (d, dist)  # the wall lies 1–2 cells inside r = 20 m
+
+
+def test_the_exact_query_is_built_once_per_mesh_content():
+    # a generated world's prior is its truth: the world and the vehicle's prior share one
+    # hierarchy (its build is the cost); a different mesh gets its own
+    from auvcover.proximity import mesh_proximity
+
+    a = trimesh.creation.box((1.0, 2.0, 3.0))
+    b = a.copy()
+    c = trimesh.creation.box((1.0, 2.0, 3.5))
+    pa = mesh_proximity(a.vertices, a.faces)
+    assert mesh_proximity(b.vertices, b.faces) is pa
+    assert mesh_proximity(c.vertices, c.faces) is not pa
+    d, q = pa.box_distance(np.array([3.0, 0.0, 0.0]), 0.0, np.array([0.75, 0.5, 0.5]))
+    assert d == pytest.approx(3.0 - 0.75 - 0.5, abs=1e-9) and q[0] == pytest.approx(0.5)
