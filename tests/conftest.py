@@ -37,3 +37,22 @@ def medes_asc() -> Path:
 @pytest.fixture
 def repo() -> Path:
     return REPO
+
+
+@pytest.fixture
+def corner_ridge():
+    """A knife-edge ridge along z whose edge lies 0.6 m off the starboard-forward corner of a
+    1.5 × 1 × 1 m hull at the origin, on the corner's diagonal: between the rays of any fan
+    cast from the hull centre (tests of the exact hull-to-mesh distance)."""
+    import numpy as np
+    import trimesh
+
+    corner = np.array([0.75, 0.5])
+    u = corner / np.linalg.norm(corner)
+    edge = corner + 0.6 * u
+    side = np.array([-u[1], u[0]])
+    back = edge + 3.0 * u
+    pts2 = [edge, back + 1.5 * side, back - 1.5 * side]
+    verts = [(x, y, z) for z in (-10.0, 10.0) for x, y in pts2]
+    faces = [[0, 1, 4], [0, 4, 3], [0, 3, 5], [0, 5, 2], [1, 2, 5], [1, 5, 4]]
+    return trimesh.Trimesh(verts, faces, process=False)

@@ -208,19 +208,11 @@ def test_what_no_shift_explains_drops_the_prior():
             assert max(misfit) < 0.01
 
 
-def test_the_prior_point_nearest_the_hull_is_exact_between_the_fan_rays():
+def test_the_prior_point_nearest_the_hull_is_exact_between_the_fan_rays(corner_ridge):
     # a knife-edge ridge 0.6 m off the hull's starboard-forward corner, on its diagonal: the
     # 96-ray fan alone puts the nearest prior rock centimetres too far; the exact nearest
     # point closes the gap to the millimetre
-    corner = np.array([0.75, 0.5])
-    u = corner / np.linalg.norm(corner)
-    edge = corner + 0.6 * u
-    side = np.array([-u[1], u[0]])
-    back = edge + 3.0 * u
-    pts2 = [edge, back + 1.5 * side, back - 1.5 * side]
-    verts = [(x, y, z) for z in (-10.0, 10.0) for x, y in pts2]
-    faces = [[0, 1, 4], [0, 4, 3], [0, 3, 5], [0, 5, 2], [1, 2, 5], [1, 5, 4]]
-    ridge = trimesh.Trimesh(verts, faces, process=False)
+    ridge = corner_ridge
     g = EvidenceGatherer(
         SafetyConfig(), (1.5, 1.0, 1.0), sonar_half_beam_rad=math.radians(10), prior_mesh=ridge
     )

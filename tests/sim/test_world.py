@@ -54,19 +54,11 @@ def test_clearance_oblique_plane_is_exact():
     assert w.clearance(np.zeros(4), (1.5, 1.0, 1.0)) == pytest.approx(exact, abs=1e-6)
 
 
-def test_clearance_finds_a_ridge_between_the_rays():
+def test_clearance_finds_a_ridge_between_the_rays(corner_ridge):
     # a knife-edge ridge along z whose edge is 0.6 m off the hull's starboard-forward corner,
     # on the corner's diagonal: a 256-ray fan from the centre misses the edge by centimetres,
     # the exact query does not
-    corner = np.array([0.75, 0.5])
-    u = corner / np.linalg.norm(corner)
-    edge = corner + 0.6 * u
-    side = np.array([-u[1], u[0]])
-    back = edge + 3.0 * u
-    pts2 = [edge, back + 1.5 * side, back - 1.5 * side]
-    verts = [(x, y, z) for z in (-10.0, 10.0) for x, y in pts2]
-    faces = [[0, 1, 4], [0, 4, 3], [0, 3, 5], [0, 5, 2], [1, 2, 5], [1, 5, 4]]
-    w = World.from_mesh(trimesh.Trimesh(verts, faces, process=False))
+    w = World.from_mesh(corner_ridge)
     got = w.clearance(np.zeros(4), (1.5, 1.0, 1.0))
     assert got == pytest.approx(0.6, abs=1e-6)
     assert w._penetration(np.zeros(4), np.array([0.75, 0.5, 0.5])) > 0.6 + 0.02
