@@ -15,13 +15,13 @@ the median, 0.10-0.15 m at p90 and up to 0.35 m with the 256 rays of the scoring
 from __future__ import annotations
 
 import hashlib
-import math
 
 import numpy as np
 
+from .angles import yaw_rotation
 from .errors import MissingExtraError
 
-__all__ = ["MeshProximity", "mesh_proximity"]
+__all__ = ["MeshProximity", "box_excess", "box_gap", "mesh_proximity"]
 
 #: built hierarchies by mesh content (a generated world's prior is its truth: one build
 #: serves both, and the seeds of a sweep share a world's); the build is the cost, about
@@ -68,10 +68,8 @@ class MeshProximity:
         shape = self._boxes.get(key)
         if shape is None:
             shape = self._boxes[key] = self._fcl.Box(*(2.0 * np.asarray(key)))
-        c, s = math.cos(yaw), math.sin(yaw)
-        rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         pos = np.asarray(position, dtype=float) - self.offset
-        return self._fcl.CollisionObject(shape, self._fcl.Transform(rot, pos))
+        return self._fcl.CollisionObject(shape, self._fcl.Transform(yaw_rotation(yaw), pos))
 
     def box_distance(
         self, position: np.ndarray, yaw: float, half: np.ndarray
@@ -91,7 +89,8 @@ class MeshProximity:
         # the pair's order and frames are the library's: the mesh's point is the one whose
         # distance from the box is the distance found
         p = [np.asarray(q, dtype=float) for q in res.nearest_points]
-        off = [abs(_box_gap(q + self.offset, position, yaw, half) - d) for q in p]
+        body = [yaw_rotation(yaw).T @ (q + self.offset - position) for q in p]
+        off = [abs(float(box_gap(b, half)[0]) - d) for b in body]
         return d, p[int(np.argmin(off))] + self.offset
 
     def nearest_points(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -136,9 +135,23 @@ def mesh_proximity(vertices: np.ndarray, faces: np.ndarray) -> MeshProximity:
     return hit
 
 
-def _box_gap(p: np.ndarray, position: np.ndarray, yaw: float, half: np.ndarray) -> float:
-    """Distance of point ``p`` (NED) from the box (outside; 0 on or inside it)."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    v = np.asarray(p, dtype=float) - np.asarray(position, dtype=float)
-    body = np.array([c * v[0] + s * v[1], -s * v[0] + c * v[1], v[2]])
-    return float(np.linalg.norm(np.maximum(np.abs(body) - half, 0.0)))
+def box_excess(body: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """(k, 3) how far [m] each point (k, 3) in the box's own axes lies beyond the centred
+    box of half sizes ``half`` ((3,) or per point (k, 3)) along each axis; 0 within it."""
+    return np.maximum(np.abs(np.atleast_2d(body)) - half, 0.0)
+
+
+def box_gap(body: np.ndarray, half: np.ndarray) -> np.ndarray:
+    """(k,) signed distance [m] of points (k, 3) in the box's own axes from the centred box
+    of half sizes ``half`` ((3,) or per point (k, 3)): outside, the Euclidean distance to
+    its surface; inside, minus the depth below its nearest face.
+
+    The one point-to-hull-box distance of the package: the scoring clearance's contact
+    depth (:meth:`auvcover.sim.world.World.hull_clearance`), the safety filter's gaps and
+    the evidence's nearest points (:mod:`auvcover.control.safety`,
+    :mod:`auvcover.online.evidence`), the report's stand-off (:mod:`auvcover.report.standoff`)
+    and the nearest point of an fcl query here."""
+    a = np.abs(np.atleast_2d(body))
+    outside = np.linalg.norm(np.maximum(a - half, 0.0), axis=1)
+    inside = np.all(a < half, axis=1)
+    return np.where(inside, -np.min(half - a, axis=1), outside)

@@ -67,6 +67,7 @@ import numpy as np
 
 from ..angles import yaw_rotation
 from ..config import field
+from ..proximity import box_excess, box_gap
 from ..vehicle import velocity_response
 
 __all__ = ["SafetyConfig", "SafetyFilter", "Evidence", "stop_speed", "SOURCES"]
@@ -297,20 +298,20 @@ class SafetyFilter:
             return z, np.zeros((0, 3)), z, np.zeros(0, dtype=int)
         rot = yaw_rotation(float(eta_hat[3]))
         body = (ev.points - np.asarray(eta_hat[:3], dtype=float)) @ rot
-        a = np.abs(body)
-        d = np.maximum(a - self.half, 0.0)
-        d[:, 2] = np.maximum(a[:, 2] - ev.z_slack - self.half[2], 0.0)
-        c = np.linalg.norm(d, axis=1)
+        # the hull box, taller by each point's vertical uncertainty (the sonar cone's height)
+        half = np.tile(self.half, (len(body), 1))
+        half[:, 2] += ev.z_slack
+        d = box_excess(body, half)
+        c = box_gap(body, half)
         outside = c > 1e-9
         normal = np.zeros_like(body)
         normal[outside] = np.sign(body[outside]) * d[outside] / c[outside, None]
         inside = ~outside
         if inside.any():
-            # within the hull box (an obstacle point inside it): away from the centre,
-            # penetration depth as a negative distance
+            # within the hull box (an obstacle point inside it): away from the centre, with
+            # the penetration depth as a negative distance
             r = np.linalg.norm(body[inside], axis=1)
             normal[inside] = body[inside] / np.maximum(r, 1e-9)[:, None]
-            c[inside] = -np.min(self.half - a[inside], axis=1)
         c = c - ev.inflate
         keep_out = self.margin + self._buffers[ev.source]
         gap = c - keep_out

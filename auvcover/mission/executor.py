@@ -177,6 +177,30 @@ class Undetected:
 UNDETECTED = Undetected()
 
 
+class _Window:
+    """A check made once per ``period`` [s] against the state at the window's start: the
+    stall checks of the transit (distance to the waypoint) and of the following (progress
+    along the path) share it."""
+
+    def __init__(self, period: float, ref: Any) -> None:
+        self.period = period
+        self.t0 = 0.0
+        self.ref = ref
+
+    def restart(self, t: float, ref: Any) -> None:
+        """A new window from ``t``, with the state ``ref`` then."""
+        self.t0, self.ref = t, ref
+
+    def elapsed(self, t: float) -> bool:
+        return t - self.t0 >= self.period
+
+    def roll(self, t: float, ref: Any) -> Any:
+        """The window's start state; a new window starts at ``t`` with ``ref``."""
+        prev = self.ref
+        self.restart(t, ref)
+        return prev
+
+
 class Executor(ABC):
     """Common parts: state, events, telemetry of the active follower, limits.
 
@@ -349,7 +373,8 @@ class CoverageExecutor(Executor):
         #: the navigation estimate's track since the last approach began (TRAIL_STEP_M apart)
         self._trail: list[tuple[float, float, float]] = []
         self._retracing = False
-        self._transit_ref = (0.0, math.inf, 0)
+        #: the transit's stall window: (distance to the waypoint, its index) at its start
+        self._transit_window = _Window(mission.executor.stall_s, (math.inf, 0))
         self._tracking = False
         self._detour_m = 0.0
         # progress along the loop's planned path (see _progress)
@@ -361,7 +386,8 @@ class CoverageExecutor(Executor):
         self._s_prev = 0.0
         self._prog_p = (0.0, 0.0)
         self._away = False
-        self._stall_ref: tuple[float, int, float, tuple[float, float]] = (0.0, 0, 0.0, (0.0, 0.0))
+        #: the following's stall window: (new path bins, advance, position) at its start
+        self._stall = _Window(mission.executor.stall_s, (0, 0.0, (0.0, 0.0)))
         self._begin_transit(0, 0.0, first=True)
 
     # -- transit / dive -------------------------------------------------------------------
@@ -390,7 +416,7 @@ class CoverageExecutor(Executor):
             self._wp_i = 0
             self.events.append(("way_back", {"waypoints": len(way_back)}))
         self._t_phase = t
-        self._transit_ref = (t, math.inf, self._wp_i)
+        self._transit_window.restart(t, (math.inf, self._wp_i))
         self._retracing = False
         self.reset_map = True
         self.follower.reset()
@@ -403,11 +429,10 @@ class CoverageExecutor(Executor):
     def _transit_stalled(self, t: float, eta: np.ndarray) -> bool:
         """Less than ``stall_m`` closer to the same waypoint in ``stall_s`` (checked once per
         window): the safety filter holds the vehicle off something its plan did not have."""
-        t0, d0, i0 = self._transit_ref
-        if t - t0 < self.cfg.stall_s:
+        if not self._transit_window.elapsed(t):
             return False
         d = float(np.linalg.norm(self._wp[self._wp_i] - eta[:3]))
-        self._transit_ref = (t, d, self._wp_i)
+        d0, i0 = self._transit_window.roll(t, (d, self._wp_i))
         return i0 == self._wp_i and d0 - d < self.cfg.stall_m
 
     def _retrace(self, t: float, eta: np.ndarray) -> bool:
@@ -427,7 +452,7 @@ class CoverageExecutor(Executor):
         self._wp = np.vstack([back, rest])
         self._wp_i = 0
         self._retracing = True
-        self._transit_ref = (t, math.inf, 0)
+        self._transit_window.restart(t, (math.inf, 0))
         self.events.append(("transit_blocked", {"loop": self.loop_index, "retrace": len(back)}))
         return True
 
@@ -612,7 +637,7 @@ class CoverageExecutor(Executor):
         return math.hypot(p[0] - end[0], p[1] - end[1]) <= self.cfg.closure_radius_m
 
     def _restart_stall_window(self, t: float) -> None:
-        self._stall_ref = (t, self._new_bins, self._advance_m, self._last_p)
+        self._stall.restart(t, (self._new_bins, self._advance_m, self._last_p))
         self._away = False
 
     def _stalled(self, t: float) -> bool:
@@ -625,9 +650,9 @@ class CoverageExecutor(Executor):
         in the window) the follower is on a face the plan does not have, where the path is
         no way on: there only moving less than ``stall_m`` counts. On the path: its
         projection advanced less than ``stall_m``."""
-        t0, n0, a0, p0 = self._stall_ref
-        if t - t0 < self.cfg.stall_s:
+        if not self._stall.elapsed(t):
             return False
+        n0, a0, p0 = self._stall.ref
         away = self._away
         self._restart_stall_window(t)
         cfg = self.cfg

@@ -42,7 +42,7 @@ import numpy as np
 
 from ..angles import sphere_directions, yaw_rotation
 from ..control.safety import Evidence, SafetyConfig
-from ..proximity import mesh_proximity
+from ..proximity import box_gap, mesh_proximity
 from ..raycast import MeshRayCaster
 
 __all__ = ["EvidenceGatherer", "OccupiedMap"]
@@ -211,8 +211,7 @@ class EvidenceGatherer:
             body, _ = local_map.cells_in_box(eta_hat, -box, box)
             if len(body) > 4 * self.max_points:
                 # the nearest cells only: their confirmation is asked of the tree one by one
-                a = np.abs(body)
-                dist = np.linalg.norm(np.maximum(a - self.half, 0.0), axis=1)
+                dist = box_gap(body, self.half)
                 body = body[np.argpartition(dist, 4 * self.max_points)[: 4 * self.max_points]]
             if len(body):
                 # a single return (an outlier, a fish) is not an obstacle: only cells whose
@@ -265,8 +264,7 @@ class EvidenceGatherer:
             p = np.concatenate(pts)
             source = np.concatenate(src)
             # the nearest points of each source to the hull box, at this pose
-            a = np.abs((p - pos) @ rot)
-            dist = np.linalg.norm(np.maximum(a - self.half, 0.0), axis=1)
+            dist = box_gap((p - pos) @ rot, self.half)
             keep_idx = []
             for k in range(3):
                 idx = np.flatnonzero(source == k)

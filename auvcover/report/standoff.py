@@ -31,6 +31,8 @@ import numpy as np
 import trimesh
 from scipy.spatial import cKDTree
 
+from ..proximity import box_gap
+
 __all__ = ["SurfaceIndex", "standoff_3d", "hull_clearance_3d"]
 
 #: faces are split until no edge is longer [m] (bounds the centroid-to-foot-point offset)
@@ -171,13 +173,6 @@ def _to_world(body: np.ndarray, pose: np.ndarray) -> np.ndarray:
     )
 
 
-def _box_distance(body: np.ndarray, half: np.ndarray) -> np.ndarray:
-    a = np.abs(body)
-    outside = np.linalg.norm(np.maximum(a - half, 0.0), axis=1)
-    inside = np.all(a < half, axis=1)
-    return np.where(inside, -np.min(half - a, axis=1), outside)
-
-
 def hull_clearance_3d(
     index: SurfaceIndex, pose: np.ndarray, size_m: tuple[float, float, float]
 ) -> np.ndarray:
@@ -187,11 +182,11 @@ def hull_clearance_3d(
 
     def exact(p: np.ndarray) -> np.ndarray:
         _, surf = index.nearest(p[:, :3])
-        best = _box_distance(_to_body(surf, p), half)
+        best = box_gap(_to_body(surf, p), half)
         for _ in range(_HULL_ITERATIONS):
             box_pt = np.clip(_to_body(surf, p), -half, half)
             _, surf = index.nearest(_to_world(box_pt, p))
-            best = np.minimum(best, _box_distance(_to_body(surf, p), half))
+            best = np.minimum(best, box_gap(_to_body(surf, p), half))
         return best
 
     return _sparse(exact, pose, float(np.linalg.norm(half)))

@@ -20,7 +20,7 @@ from ..angles import sphere_directions
 from ..bathymetry.core import Bathymetry
 from ..environment import WorldConfig
 from ..errors import MissingExtraError, SimulationError
-from ..proximity import mesh_proximity
+from ..proximity import box_gap, mesh_proximity
 from ..raycast import MeshRayCaster
 
 __all__ = ["World", "load_world", "sphere_directions"]
@@ -214,10 +214,7 @@ class World:
         hit = np.isfinite(r)
         if not hit.any():
             return 0.0
-        p = np.abs(db[hit] * r[hit, None])
-        outside = np.linalg.norm(np.maximum(p - half, 0.0), axis=1)
-        inside = np.all(p < half, axis=1)
-        return float(np.where(inside, -np.min(half - p, axis=1), outside).min())
+        return float(box_gap(db[hit] * r[hit, None], half).min())
 
     def following_distance(self, eta: np.ndarray, plane: str, max_range: float) -> float:
         """True distance to the structure in the following plane (for scoring).
