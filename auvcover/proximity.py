@@ -15,6 +15,8 @@ the median, 0.10-0.15 m at p90 and up to 0.35 m with the 256 rays of the scoring
 from __future__ import annotations
 
 import hashlib
+import math
+from collections import OrderedDict
 
 import numpy as np
 
@@ -23,27 +25,53 @@ from .errors import MissingExtraError
 
 __all__ = ["MeshProximity", "box_excess", "box_gap", "mesh_proximity"]
 
-#: built hierarchies by mesh content (a generated world's prior is its truth: one build
-#: serves both, and the seeds of a sweep share a world's); the build is the cost, about
-#: 22 µs a face (3.4 s for 150 000 faces), queries are ~1-3 ms
+#: the queries by mesh content (a generated world's prior is its truth: one serves both,
+#: and the seeds of a sweep share a world's); a tile's hierarchy costs about 5 µs a face to
+#: build (20 ms for a tile of 4096 faces), a query ~1-3 ms
 _CACHE: dict[bytes, MeshProximity] = {}
 _CACHE_SIZE = 4
+#: faces per tile, and faces whose hierarchies are kept built (:class:`MeshProximity`): a
+#: query near the vehicle needs one to four tiles; the budget holds about 12 MB of fcl
+TILE_FACES = 4096
+BUDGET_FACES = 20_480
 
 
 class MeshProximity:
-    """Distances from an oriented box to a mesh (open or closed: its triangles).
+    """Distances from an oriented box, or from points, to a mesh (open or closed: its
+    triangles), exact.
 
     Parameters
     ----------
     vertices : (n, 3) float, NED [m].
     faces : (f, 3) int.
+    tile_faces : faces per tile at most (see below).
+    budget_faces : faces whose hierarchies are kept built at once, at most.
 
     The vertices are shifted to the mesh's lower corner (:attr:`offset`) first, as the ray
     caster does (:class:`auvcover.raycast.MeshRayCaster`): the hierarchy's bounding volumes
     then stay well conditioned for meshes of kilometres in projected coordinates.
+
+    **Tiles.** fcl's hierarchy (``OBBRSS`` volumes, the only kind python-fcl builds) costs
+    about 600 bytes a face: 60 MB for the 101 250 faces of the seamount, a quarter of the
+    run's resident memory. The faces are therefore split into tiles of at most
+    ``tile_faces`` (halving the longer horizontal side at the median face centre, so tiles
+    follow where the faces are), each with the box of its vertices, and a tile's hierarchy
+    is built when a query first needs it and dropped, least recently used first, beyond
+    ``budget_faces``. A query visits the tiles in the order of a lower bound of their
+    distance (the query's bounding sphere to the tile's box) and stops at the first whose
+    bound exceeds the best distance found: the result is the whole mesh's minimum, exactly.
+    A vehicle works within metres of itself, so one to four tiles answer a query; a mesh of
+    no more than ``budget_faces`` is one tile, built at once.
     """
 
-    def __init__(self, vertices: np.ndarray, faces: np.ndarray) -> None:
+    def __init__(
+        self,
+        vertices: np.ndarray,
+        faces: np.ndarray,
+        *,
+        tile_faces: int = TILE_FACES,
+        budget_faces: int = BUDGET_FACES,
+    ) -> None:
         try:
             import fcl
         except ImportError:
@@ -54,14 +82,73 @@ class MeshProximity:
         v = np.asarray(vertices, dtype=float)
         #: the shift applied before building the hierarchy (n, e, d) [m]
         self.offset = v.min(axis=0) if len(v) else np.zeros(3)
-        model = fcl.BVHModel()
-        f = np.asarray(faces, dtype=np.int64)
-        model.beginModel(len(v), len(f))
-        model.addSubModel(v - self.offset, f)
-        model.endModel()
-        self._mesh = fcl.CollisionObject(model, fcl.Transform())
+        self._v = v - self.offset
+        self._f = np.asarray(faces, dtype=np.int64)
+        if len(self._f) <= budget_faces:
+            tile_faces = max(len(self._f), 1)
+        #: the faces of each tile (index arrays into ``faces``)
+        self.tiles = _split(self._v, self._f, int(tile_faces)) if len(self._f) else []
+        corners = [self._v[self._f[t]].reshape(-1, 3) for t in self.tiles]
+        self._lo = np.array([c.min(axis=0) for c in corners]).reshape(-1, 3)
+        self._hi = np.array([c.max(axis=0) for c in corners]).reshape(-1, 3)
+        self._budget = int(budget_faces)
+        #: built tiles, the most recently used last: index -> fcl object
+        self._built: OrderedDict[int, object] = OrderedDict()
+        self._built_faces = 0
+        #: how many tile hierarchies were built (a measure of the cache's churn)
+        self.builds = 0
         self._boxes: dict[tuple[float, float, float], object] = {}
         self._point: object = None
+        if len(self.tiles) == 1:
+            self._tile(0)
+
+    def _tile(self, i: int) -> object:
+        obj = self._built.get(i)
+        if obj is not None:
+            self._built.move_to_end(i)
+            return obj
+        fcl = self._fcl
+        f = self._f[self.tiles[i]]
+        used, local = np.unique(f, return_inverse=True)
+        model = fcl.BVHModel()
+        model.beginModel(len(used), len(f))
+        model.addSubModel(self._v[used], local.reshape(-1, 3).astype(np.int64))
+        model.endModel()
+        obj = self._built[i] = fcl.CollisionObject(model, fcl.Transform())
+        self.builds += 1
+        self._built_faces += len(f)
+        while self._built_faces > self._budget and len(self._built) > 1:
+            j, _ = self._built.popitem(last=False)
+            self._built_faces -= len(self.tiles[j])
+        return obj
+
+    def _order(self, centre: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+        """The tiles by a lower bound [m] of their distance from a query within ``radius``
+        of ``centre`` (shifted frame), nearest first."""
+        gap = np.maximum(np.maximum(self._lo - centre, centre - self._hi), 0.0)
+        bound = np.maximum(np.linalg.norm(gap, axis=1) - radius, 0.0)
+        order = np.argsort(bound, kind="stable")
+        return order, bound[order]
+
+    def _nearest(
+        self, obj: object, centre: np.ndarray, radius: float
+    ) -> tuple[float, list[np.ndarray]]:
+        """The least distance from the fcl object ``obj`` to the tiles (and the nearest
+        points of the best tile's query, in the library's frames)."""
+        fcl = self._fcl
+        best, points = np.inf, []
+        order, bound = self._order(centre, radius)
+        for i, b in zip(order.tolist(), bound.tolist(), strict=True):
+            if b > best:
+                break
+            req = fcl.DistanceRequest(enable_nearest_points=True)
+            res = fcl.DistanceResult()
+            d = float(fcl.distance(obj, self._tile(i), req, res))
+            if d <= 0.0:
+                return 0.0, []
+            if d < best:
+                best, points = d, [np.asarray(q, dtype=float) for q in res.nearest_points]
+        return best, points
 
     def _box(self, half: np.ndarray, position: np.ndarray, yaw: float) -> object:
         key = (float(half[0]), float(half[1]), float(half[2]))
@@ -78,17 +165,19 @@ class MeshProximity:
         centred at ``position`` NED) to the mesh, and the mesh's nearest point (NED).
 
         Returns ``(d, point)`` with ``d > 0`` when apart; ``(0.0, None)`` when the box
-        touches or cuts the mesh (the query gives no depth then: ask the ray fan for it).
+        touches or cuts the mesh (the query gives no depth then: ask the ray fan for it);
+        ``(inf, None)`` for a mesh of no faces.
         """
-        box = self._box(np.asarray(half, dtype=float), position, yaw)
-        req = self._fcl.DistanceRequest(enable_nearest_points=True)
-        res = self._fcl.DistanceResult()
-        d = float(self._fcl.distance(box, self._mesh, req, res))
+        half = np.asarray(half, dtype=float)
+        position = np.asarray(position, dtype=float)
+        box = self._box(half, position, yaw)
+        d, p = self._nearest(box, position - self.offset, float(np.linalg.norm(half)))
         if d <= 0.0:
             return 0.0, None
+        if not p:  # no faces
+            return math.inf, None
         # the pair's order and frames are the library's: the mesh's point is the one whose
         # distance from the box is the distance found
-        p = [np.asarray(q, dtype=float) for q in res.nearest_points]
         body = [yaw_rotation(yaw).T @ (q + self.offset - position) for q in p]
         off = [abs(float(box_gap(b, half)[0]) - d) for b in body]
         return d, p[int(np.argmin(off))] + self.offset
@@ -104,17 +193,37 @@ class MeshProximity:
         near = pts.copy()
         for i, p in enumerate(pts):
             self._point.setTranslation(p)
-            req = fcl.DistanceRequest(enable_nearest_points=True)
-            res = fcl.DistanceResult()
-            d = float(fcl.distance(self._point, self._mesh, req, res))
+            d, q = self._nearest(self._point, p, 0.0)
             if d <= 1e-9:
+                continue
+            if not q:  # no faces
+                dist[i] = math.inf
                 continue
             # the pair's order and frames are the library's (the sphere's point comes in its
             # own frame): the mesh's point is the one at the distance found from ``p``
-            a, b = (np.asarray(q, dtype=float) for q in res.nearest_points)
+            a, b = q
             da, db = abs(np.linalg.norm(a - p) - d), abs(np.linalg.norm(b - p) - d)
             dist[i], near[i] = d, (a if da <= db else b)
         return dist, near + self.offset
+
+
+def _split(v: np.ndarray, f: np.ndarray, tile_faces: int) -> list[np.ndarray]:
+    """Face index arrays of at most ``tile_faces`` faces: the longer horizontal side of a
+    set's face centres is halved at their median until every set is small enough."""
+    centres = v[f].mean(axis=1) if len(f) else np.zeros((0, 3))
+    out: list[np.ndarray] = []
+    todo = [np.arange(len(f))]
+    while todo:
+        idx = todo.pop()
+        if len(idx) <= tile_faces:
+            out.append(idx)
+            continue
+        c = centres[idx, :2]
+        axis = int(np.argmax(np.ptp(c, axis=0)))
+        order = np.argsort(c[:, axis], kind="stable")
+        half = len(idx) // 2
+        todo += [idx[order[half:]], idx[order[:half]]]
+    return out
 
 
 def mesh_proximity(vertices: np.ndarray, faces: np.ndarray) -> MeshProximity:
