@@ -16,6 +16,9 @@ from .plots import _new, figure_bytes  # noqa: E402
 
 __all__ = ["plot_distributions", "distribution_png"]
 
+#: width [in] of a distribution figure at the sweep page's full width (its 4 panels of 3 in)
+_PAGE_IN = 13.5
+
 
 def plot_distributions(
     parameter: str,
@@ -31,9 +34,11 @@ def plot_distributions(
     metrics : (metric key, axis label) of each panel, in order.
     """
     labels = list(groups)
-    ncols = min(4, len(metrics))
-    nrows = -(-len(metrics) // ncols)
     width = max(3.0, 0.55 * len(labels) + 1.6)
+    # the page shows about _PAGE_IN inches at full size: with many boxes a panel is wide, and
+    # fewer panels a row keep the labels legible instead of scaling the whole figure down
+    ncols = min(4, len(metrics), max(2, int(_PAGE_IN // width)))
+    nrows = -(-len(metrics) // ncols)
     fig = _new((ncols * width, 2.8 * nrows))
     axes = fig.subplots(nrows, ncols, squeeze=False).ravel()
     rng = np.random.default_rng(0)  # jitter of the points only

@@ -108,3 +108,20 @@ def test_page_has_distributions_and_failures():
     assert "By current.gust_mps" in page
     assert "auvcover run m.yaml --seed 3" in page and "RuntimeError: boom" in page
     assert "Failures (2)" in page
+
+
+def test_many_groups_wrap_to_fewer_panels_a_row_not_a_shrunk_figure():
+    from auvcover.report.sweep_plots import plot_distributions
+    from auvcover.sweep.html import DISTRIBUTIONS
+
+    def groups(n):
+        return {f"g{i}": {k: [0.1 * i, 0.2 * i] for k, _ in DISTRIBUTIONS} for i in range(n)}
+
+    few = plot_distributions("p", groups(3), DISTRIBUTIONS)
+    many = plot_distributions("world_group", groups(9), DISTRIBUTIONS)
+    # a few boxes: four panels a row, as before
+    assert few.axes[0].get_subplotspec().get_gridspec().ncols == 4
+    # nine boxes a panel: two a row, and the figure no wider than the page's 13.5 in (four
+    # panels of 6.55 in were 26.2 in, shown at half size with 3.5-point tick labels)
+    assert many.axes[0].get_subplotspec().get_gridspec().ncols == 2
+    assert many.get_size_inches()[0] <= 13.5
