@@ -70,6 +70,9 @@ from ..config import field
 from ..proximity import box_excess, box_gap
 from ..vehicle import velocity_response
 
+#: time constant [s] of the current's short estimate (the abort message's figure)
+_CURRENT_NOW_S = 5.0
+
 __all__ = ["SafetyConfig", "SafetyFilter", "Evidence", "stop_speed", "SOURCES"]
 
 #: where an obstacle point comes from (``Evidence.source`` indexes this)
@@ -253,6 +256,10 @@ class SafetyFilter:
         self._last_cmd = np.zeros(3)
         self.current_ned = np.zeros(3)
         self._alpha = 1.0 - math.exp(-dt / cfg.current_window_s)
+        #: the same over _CURRENT_NOW_S, for the abort's message only: when the slow estimate
+        #: crosses the limit it is still rising, and would report the limit itself
+        self._current_now = np.zeros(3)
+        self._alpha_now = 1.0 - math.exp(-dt / _CURRENT_NOW_S)
         self.max_current = cfg.max_current_mps or max(v.max_sway_mps - follow_sway_mps, 0.0)
         #: extra distance kept per source ("map", "altimeter", "prior") [m]
         self._buffers = np.array([cfg.buffer_m, cfg.altimeter_buffer_m, cfg.prior_uncertainty_m])
@@ -283,6 +290,7 @@ class SafetyFilter:
         meas = yaw_rotation(psi_hat) @ (np.asarray(nu_dvl[:3], dtype=float) - self._nu_model)
         meas[2] = 0.0  # the current is horizontal
         self.current_ned += self._alpha * (meas - self.current_ned)
+        self._current_now += self._alpha_now * (meas - self._current_now)
 
     def constraints(
         self, eta_hat: np.ndarray, ev: Evidence
@@ -340,9 +348,11 @@ class SafetyFilter:
         if not self.abort_reason and self.max_current > 0.0:
             speed = float(np.hypot(self.current_ned[0], self.current_ned[1]))
             if speed > self.max_current and t > cfg.current_window_s:
+                now = max(float(np.hypot(*self._current_now[:2])), speed)
                 self.abort_reason = (
-                    f"current {speed:.3f} m/s exceeds the sway authority left to hold the line "
-                    f"({self.max_current:.3f} m/s: safety.max_current_mps)"
+                    f"current {now:.2f} m/s exceeds the sway authority left to hold the line "
+                    f"({self.max_current:.2f} m/s: safety.max_current_mps; the "
+                    f"{cfg.current_window_s:g} s estimate passed it at t = {t:.0f} s)"
                 )
         if not cfg.enabled:
             self._last_cmd = np.asarray(nu_ref[:3], dtype=float)

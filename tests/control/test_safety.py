@@ -154,7 +154,10 @@ def test_current_is_estimated_and_too_much_of_it_aborts():
         assert bool(f.abort_reason) is aborts
         if aborts:
             assert "exceeds the sway authority" in f.abort_reason
-            assert "(0.200 m/s" in f.abort_reason  # max sway 0.5 - the follower's 0.3
+            assert "(0.20 m/s" in f.abort_reason  # max sway 0.5 - the follower's 0.3
+            # the current it reports is the current, not the limit the rising estimate passed
+            said = float(f.abort_reason.split()[1])
+            assert said == pytest.approx(speed, abs=0.04)
 
 
 def test_disabled_filter_passes_the_setpoint_through():
