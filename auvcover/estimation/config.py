@@ -43,3 +43,11 @@ class EstimationConfig:
         ge=0.0,
         le=100.0,
     )
+    near_min_occupancy: float = field(
+        0.5,
+        doc="the cells d_near is taken from must be at least this sure (0.5: every occupied "
+        "cell; 0.8: hit twice, as the safety filter's safety.map_min_occupancy, so that a "
+        "single outlier return does not pass for a protrusion)",
+        ge=0.5,
+        lt=1.0,
+    )

@@ -302,6 +302,28 @@ class ProfileEstimator:
         if far.any():
             inside[idx[order[far]]] = False
 
+    def _confirmed_near(
+        self, local_map: LocalMap, eta: np.ndarray, body: np.ndarray, v: np.ndarray
+    ) -> float:
+        """The nearest evidence from cells at least ``near_min_occupancy`` sure: the
+        ``near_percentile`` rank of all the region's cells, counted among the sure ones
+        nearest first (only the nearest cells' occupancy is read: a few tree look-ups)."""
+        k = min(len(v) - 1, int(self.cfg.near_percentile / 100.0 * len(v)))
+        order = np.argsort(v, kind="stable")
+        psi = float(eta[3])
+        cs, sn = math.cos(psi), math.sin(psi)
+        rt = np.array([[cs, -sn, 0.0], [sn, cs, 0.0], [0.0, 0.0, 1.0]])
+        found, start, step = 0, 0, 2 * (k + 1)
+        while start < len(order):
+            idx = order[start : start + step]
+            ned = np.asarray(eta[:3], dtype=float) + body[idx] @ rt.T
+            sure = np.flatnonzero(local_map.occupancy(ned) >= self.cfg.near_min_occupancy)
+            if found + len(sure) > k:
+                return float(v[idx[sure[k - found]]])
+            found += len(sure)
+            start += step
+        return math.nan
+
     def update(self, local_map: LocalMap, eta: np.ndarray, t: float) -> dict[str, ProfileEstimate]:
         """Estimates of every region, recomputed when ``update_period_s`` has elapsed.
 
@@ -350,8 +372,12 @@ class ProfileEstimator:
             ):
                 d_near = math.nan
                 if srow[9] >= self.cfg.min_points:
-                    v = pts[inside[r], self._iv[r]]
-                    d_near = nearest_distance(self._sign[r] * v, self.cfg.near_percentile)
+                    sel = np.flatnonzero(inside[r])
+                    v = self._sign[r] * pts[sel, self._iv[r]]
+                    if self.cfg.near_min_occupancy > 0.5:
+                        d_near = self._confirmed_near(local_map, eta, pts[sel], v)
+                    else:
+                        d_near = nearest_distance(v, self.cfg.near_percentile)
                 out[name] = _estimate_from_sums(
                     name, srow, tn, t, self.cfg.min_points, (u0, u1), d_near, self._len_u[r]
                 )

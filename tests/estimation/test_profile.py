@@ -247,3 +247,35 @@ def test_nearest_evidence_and_span_of_a_ragged_face():
     # the percentile is a mission key: 0 is the nearest cell, 50 the median
     med = ProfileEstimator("horizontal", 5.0, VEH, replace(EST, near_percentile=50.0))
     assert med.update(lmap, pose, 0.0)["front"].d_near == pytest.approx(5.0, abs=0.2)
+
+
+@pytest.mark.parametrize(("seconds", "beams", "sure_reads"), [(2.0, 6, math.nan), (4.0, 16, 4.9)])
+def test_nearest_evidence_from_sure_cells_ignores_single_outlier_returns(
+    seconds, beams, sure_reads
+):
+    """A wall 5 m ahead mapped for a few seconds after a map reset, then outlier returns at
+    3 m (a sonar's random ranges). Where they fall in cells the map knows little of, one
+    return makes a cell occupied: d_near reads the outliers as a protrusion at 2.9 m. From
+    cells hit at least twice (near_min_occupancy 0.8, as the safety filter's evidence) it
+    reads the wall, or nothing while the wall itself is not yet sure."""
+    from auvcover.sensors import SonarBatch
+
+    world = World(box((1.0, 60.0, 40.0), (5.5, 0.0, 0.0)), None)
+    pose = np.zeros(4)
+    lmap = map_static(world, pose, seconds)
+    b = np.radians(np.linspace(-14.0, 14.0, beams))
+    poses = np.tile(pose, (beams, 1))
+    lmap.insert(
+        SonarBatch(np.full(beams, seconds), b, np.full(beams, 3.0), poses, poses, "horizontal")
+    )
+    lmap.flush()
+    every = ProfileEstimator("horizontal", 5.0, VEH, EST).update(lmap, pose, seconds)["front"]
+    sure = ProfileEstimator("horizontal", 5.0, VEH, replace(EST, near_min_occupancy=0.8)).update(
+        lmap, pose, seconds
+    )["front"]
+    assert every.d_near == pytest.approx(2.9, abs=0.15)
+    if math.isnan(sure_reads):
+        assert math.isnan(sure.d_near)
+    else:
+        assert sure.d_near == pytest.approx(sure_reads, abs=0.2)
+    assert sure.d == every.d  # the line fit is the same
