@@ -47,7 +47,9 @@ class EstimationConfig:
         0.5,
         doc="the cells d_near is taken from must be at least this sure (0.5: every occupied "
         "cell; 0.8: hit twice, as the safety filter's safety.map_min_occupancy, so that a "
-        "single outlier return does not pass for a protrusion)",
+        "single outlier return does not pass for a protrusion: for a sonar with many outliers; "
+        "on rough faces at few outliers it leaves protrusions seen once unguarded, "
+        "docs/design.md)",
         ge=0.5,
         lt=1.0,
     )
