@@ -150,13 +150,13 @@ class MeshProximity:
                 best, points = d, [np.asarray(q, dtype=float) for q in res.nearest_points]
         return best, points
 
-    def _box(self, half: np.ndarray, position: np.ndarray, yaw: float) -> object:
+    def _box(self, half: np.ndarray, position: np.ndarray, rot: np.ndarray) -> object:
         key = (float(half[0]), float(half[1]), float(half[2]))
         shape = self._boxes.get(key)
         if shape is None:
             shape = self._boxes[key] = self._fcl.Box(*(2.0 * np.asarray(key)))
         pos = np.asarray(position, dtype=float) - self.offset
-        return self._fcl.CollisionObject(shape, self._fcl.Transform(yaw_rotation(yaw), pos))
+        return self._fcl.CollisionObject(shape, self._fcl.Transform(rot, pos))
 
     def box_distance(
         self, position: np.ndarray, yaw: float, half: np.ndarray
@@ -170,7 +170,8 @@ class MeshProximity:
         """
         half = np.asarray(half, dtype=float)
         position = np.asarray(position, dtype=float)
-        box = self._box(half, position, yaw)
+        rot = yaw_rotation(yaw)
+        box = self._box(half, position, rot)
         d, p = self._nearest(box, position - self.offset, float(np.linalg.norm(half)))
         if d <= 0.0:
             return 0.0, None
@@ -178,7 +179,7 @@ class MeshProximity:
             return math.inf, None
         # the pair's order and frames are the library's: the mesh's point is the one whose
         # distance from the box is the distance found
-        body = [yaw_rotation(yaw).T @ (q + self.offset - position) for q in p]
+        body = [rot.T @ (q + self.offset - position) for q in p]
         off = [abs(float(box_gap(b, half)[0]) - d) for b in body]
         return d, p[int(np.argmin(off))] + self.offset
 

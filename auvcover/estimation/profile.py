@@ -48,6 +48,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..angles import yaw_rotation
 from ..mapping.local_map import LocalMap
 from ..vehicle import VehicleConfig
 from .config import EstimationConfig
@@ -310,9 +311,7 @@ class ProfileEstimator:
         nearest first (only the nearest cells' occupancy is read: a few tree look-ups)."""
         k = min(len(v) - 1, int(self.cfg.near_percentile / 100.0 * len(v)))
         order = np.argsort(v, kind="stable")
-        psi = float(eta[3])
-        cs, sn = math.cos(psi), math.sin(psi)
-        rt = np.array([[cs, -sn, 0.0], [sn, cs, 0.0], [0.0, 0.0, 1.0]])
+        rt = yaw_rotation(float(eta[3]))
         found, start, step = 0, 0, 2 * (k + 1)
         while start < len(order):
             idx = order[start : start + step]
