@@ -55,9 +55,12 @@ Rules, in the order they are checked each step:
    port of the bow, so turn to port), and sway ``v = Vy`` when ``|e_hf| <
    distance_tolerance_m`` and ``|atan a| < slope_tolerance_deg``, else 0. **(choice)**
    The surge also sees the region's nearest evidence d_near (a low percentile of its cells'
-   distances, :class:`~auvcover.estimation.ProfileEstimate`): e_hf = δh − min(d̂, d_near +
-   distance_tolerance_m), so a protrusion closer than δh − the tolerance, which the line fit
-   over a ragged face averages out, is kept at δh − the tolerance. The slope stays the fit's.
+   distances, :class:`~auvcover.estimation.ProfileEstimate`), which the line fit over a
+   ragged face averages out. With g = d̂ − d_near and the tolerance τ
+   (``distance_tolerance_m``), the surge regulates d = d̂ for g ≤ τ (the face's own
+   roughness), d = d_near for g ≥ 2τ (a protrusion or a pile standing clear of the face:
+   held at δh, like a face) and d = d̂ − 2(g − τ) in between, so e_hf = δh − d is
+   continuous; d is never more than d_near + τ. The slope stays the fit's.
 
 Both PI integrals are reset when a turn or a recovery ends, since they belonged to the
 previous face of the profile.
@@ -143,10 +146,12 @@ class HorizontalFollower:
         Also used by the executor's approach. Sets :attr:`e_hf` and :attr:`slope` [rad].
         """
         d = front.d
-        if front.d_near + self._dist_tol < d:
-            # a protrusion closer than δh − the tolerance, which the line fit averages out
-            # over a ragged face: the surge keeps it at δh − the tolerance
-            d = front.d_near + self._dist_tol
+        gap = d - front.d_near
+        if gap > self._dist_tol:
+            # nearest evidence more than the tolerance in front of the fit, which averages
+            # it out over a ragged face: held at δh when it stands clear of the face
+            # (2 tolerances), blended linearly in between so that e_hf stays continuous
+            d -= min(2.0 * (gap - self._dist_tol), gap)
         e_hf = self.offset_m - d
         slope = math.atan(front.a)
         self.e_hf = e_hf

@@ -37,18 +37,18 @@ class EstimationConfig:
     near_percentile: float = field(
         10.0,
         doc="a region's nearest evidence (d_near) is this percentile of its cells' distances "
-        "along its normal axis: protrusions of a ragged face that the line fit averages out; "
-        "the horizontal surge loop keeps it at least control.horizontal.distance_tolerance_m "
-        "inside δh",
+        "along its normal axis, counted among the cells with a neighbouring occupied cell "
+        "(a lone echo is no evidence): protrusions of a ragged face that the line fit averages "
+        "out; the horizontal surge loop holds one standing clear of the face at δh",
         ge=0.0,
         le=100.0,
     )
     near_min_occupancy: float = field(
         0.5,
         doc="the cells d_near is taken from must be at least this sure (0.5: every occupied "
-        "cell; 0.8: hit twice, as the safety filter's safety.map_min_occupancy, so that a "
-        "single outlier return does not pass for a protrusion: for a sonar with many outliers; "
-        "on rough faces at few outliers it leaves protrusions seen once unguarded, "
+        "cell with a neighbour, the default; above 0.5 the cells hit more often, e.g. 0.8: "
+        "hit twice, as the safety filter's safety.map_min_occupancy, whatever their "
+        "neighbours: on rough faces it leaves protrusions seen once unguarded, "
         "docs/design.md)",
         ge=0.5,
         lt=1.0,

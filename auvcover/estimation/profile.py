@@ -249,9 +249,17 @@ class ProfileEstimator:
     """
 
     def __init__(
-        self, mode: str, offset_m: float, vehicle: VehicleConfig, cfg: EstimationConfig
+        self,
+        mode: str,
+        offset_m: float,
+        vehicle: VehicleConfig,
+        cfg: EstimationConfig,
+        support_m: tuple[float, float] | None = None,
     ) -> None:
         self.mode = mode
+        #: (c, s): a cell of the nearest evidence needs another within c + s · its range [m]
+        #: (None: every cell counts)
+        self.support_m = support_m
         self.cfg = cfg
         self.boxes = regions(mode, vehicle, offset_m, cfg)
         los = np.array([lo for lo, _ in self.boxes.values()])
@@ -323,6 +331,36 @@ class ProfileEstimator:
             start += step
         return math.nan
 
+    def _supported_near(self, body: np.ndarray, v: np.ndarray) -> float:
+        """The nearest evidence from cells with support: the ``near_percentile`` rank of all
+        the region's cells (``body`` (n, 3) in the body frame, distances ``v`` (n,)), counted
+        nearest first among the cells that have another occupied cell of the region within
+        the spacing of neighbouring beams at their range (:attr:`support_m`). A surface is
+        hit by neighbouring beams; a spurious echo is a lone cell in the water."""
+        n = len(v)
+        k = min(n - 1, int(self.cfg.near_percentile / 100.0 * n))
+        order = np.argsort(v, kind="stable")
+        vs, ps = v[order], body[order]
+        c0, step = self.support_m
+        rho = c0 + step * np.sqrt((ps * ps).sum(axis=1))
+        found, m = 0, 2 * (k + 1)
+        start = 0
+        while start < n:
+            stop = min(n, start + m)
+            # every cell within reach of the candidates [start, stop) along v
+            reach = float(rho[start:stop].max())
+            lo = int(np.searchsorted(vs, vs[start] - reach, side="left"))
+            hi = int(np.searchsorted(vs, vs[stop - 1] + reach, side="right"))
+            diff = ps[start:stop, None, :] - ps[None, lo:hi, :]
+            d2 = (diff * diff).sum(axis=2)
+            d2[np.arange(stop - start), np.arange(start, stop) - lo] = np.inf  # itself
+            ok = np.flatnonzero(d2.min(axis=1) <= rho[start:stop] ** 2)
+            if found + len(ok) > k:
+                return float(vs[start + ok[k - found]])
+            found += len(ok)
+            start = stop
+        return math.nan
+
     def update(self, local_map: LocalMap, eta: np.ndarray, t: float) -> dict[str, ProfileEstimate]:
         """Estimates of every region, recomputed when ``update_period_s`` has elapsed.
 
@@ -375,6 +413,8 @@ class ProfileEstimator:
                     v = self._sign[r] * pts[sel, self._iv[r]]
                     if self.cfg.near_min_occupancy > 0.5:
                         d_near = self._confirmed_near(local_map, eta, pts[sel], v)
+                    elif self.support_m is not None:
+                        d_near = self._supported_near(pts[sel], v)
                     else:
                         d_near = nearest_distance(v, self.cfg.near_percentile)
                 out[name] = _estimate_from_sums(

@@ -43,6 +43,7 @@ from os import PathLike
 import numpy as np
 import octomap
 
+from ..angles import yaw_rotation
 from ..errors import OutputError
 from ..fileio import atomic_path
 from ..sensors import SonarBatch
@@ -459,10 +460,7 @@ class LocalMap:
         """
         n = self._n
         c = self._centres[:n]
-        psi = float(eta[3])
-        cs, sn = math.cos(psi), math.sin(psi)
-        rt = np.array([[cs, -sn, 0.0], [sn, cs, 0.0], [0.0, 0.0, 1.0]])
-        body = (c - np.asarray(eta[:3], dtype=float)) @ rt
+        body = (c - np.asarray(eta[:3], dtype=float)) @ yaw_rotation(float(eta[3]))
         x, y, z = body.T
         (l0, l1, l2), (h0, h1, h2) = np.asarray(lo).tolist(), np.asarray(hi).tolist()
         # per axis on 1-d columns: broadcasting over a length-3 axis is several times slower

@@ -88,7 +88,10 @@ Coverage missions (``type: coverage``), states and rules:
     farther out per stall, up to Ω (``path_detour``); stalled Ω out, the loop is blocked
     (``loop_blocked``): the vehicle leaves it backwards along its path, the way it came,
     which was free, instead of waiting for the loop's timeout pinned where it stands (a dev
-    pilings run was held among the piles for 3400 s). The prior
+    pilings run was held among the piles for 3400 s). The stall window runs on across the
+    switches between the follower and the path: restarted at each, it was never found
+    stalled when the front detection flickered at one place (a dev pilings world: 193
+    path_start / path_end pairs in 350 s, the vehicle within a metre of one spot). The prior
     is the one map of the whole loop the vehicle has; the loop's closure rules go on
     counting meanwhile. From an abandoned loop the vehicle first returns to the loop's end along its planned path
     (``way_back``), since the next transit, or the ascent after the last loop, was planned
@@ -574,10 +577,9 @@ class CoverageExecutor(Executor):
                 },
             )
         )
+        self._restart_stall_window(t)
         if reason:
             self._begin_tracking(t, reason)
-        else:
-            self._restart_stall_window(t)
 
     def _begin_tracking(self, t: float, reason: str, at_least_m: float = 0.0) -> None:
         """Fly the loop's planned path until the sonar finds the profile again (and the
@@ -585,7 +587,6 @@ class CoverageExecutor(Executor):
         self._tracking = True
         self._track_until_bins = self._new_bins + math.ceil(at_least_m / PATH_BIN_M)
         self._detour_m = 0.0
-        self._restart_stall_window(t)
         self.follower.reset()
         self.events.append(("path_start", {"loop": self.loop_index, "reason": reason}))
 
@@ -683,7 +684,6 @@ class CoverageExecutor(Executor):
         if self._new_bins < self._track_until_bins or not f.frontal(front):
             return False
         self._tracking = False
-        self._restart_stall_window(t)
         f.reset()
         self.events.append(("path_end", {"loop": self.loop_index, "d_m": round(front.d, 3)}))
         return True

@@ -74,8 +74,17 @@ class OnlineStack:
             else None,
             rolling=mission.type != "coverage" or mission.mapping.roll_in_loops,
         )
+        # neighbouring beams' returns on a surface are at most 2 beam steps apart at their
+        # range (incidence up to 60°), their cells' centres a cell diagonal farther
         self.estimator = ProfileEstimator(
-            self.executor.plane, mission.offset_m, mission.vehicle, mission.estimation
+            self.executor.plane,
+            mission.offset_m,
+            mission.vehicle,
+            mission.estimation,
+            support_m=(
+                math.sqrt(3.0) * mission.mapping.resolution_m,
+                2.0 * math.radians(mission.sonar.step_deg),
+            ),
         )
         self.estimates: dict[str, Any] = {}
         v = mission.vehicle

@@ -482,20 +482,40 @@ def test_cross_track_hold_sign_and_flipped_heading():
     assert east.error(1.0, 7.0) == pytest.approx(-1.0)
 
 
-def test_surge_keeps_a_protrusion_at_the_offset_less_the_tolerance():
-    """The line fit over a ragged face reads 5 m while a protrusion is at 3.5 m: the surge
-    regulates the nearest evidence to δh − the distance tolerance (backs off); evidence
-    within the tolerance of the fit changes nothing."""
+def test_surge_holds_a_protrusion_clear_of_the_face_at_the_offset():
+    """The line fit over a face reads 5 m at δh = 5 m. Nearest evidence within the
+    tolerance (0.5 m) of the fit is the face's roughness: nothing changes. Evidence standing
+    clear of the face by two tolerances or more (a pile in front of a far wall) is held at
+    δh itself; in between e_hf is blended linearly, continuous at both ends, and never
+    regulates the evidence closer than the old rule (δh − the tolerance)."""
     cfg = HorizontalConfig(offset_m=5.0)
     plain = HorizontalFollower(cfg).regulate(Est(d=5.0), 0.1)
     assert plain[0] == pytest.approx(0.0) and plain[2]
-    near_ok = HorizontalFollower(cfg).regulate(Est(d=5.0, d_near=4.6), 0.1)
-    assert near_ok == plain
+    assert HorizontalFollower(cfg).regulate(Est(d=5.0, d_near=4.6), 0.1) == plain
+
+    def e_hf(d_near: float, d: float = 5.0) -> float:
+        f = HorizontalFollower(cfg)
+        f.regulate(Est(d=d, d_near=d_near), 0.1)
+        return f.e_hf
+
+    # a pile at 3.5 m before a face at 5 m: regulated on 3.5 m, 1.5 m too close
+    assert e_hf(3.5) == pytest.approx(1.5)
+    # a pile at 5 m before a far wall at 9 m: held where it is, at δh
+    assert e_hf(5.0, d=9.0) == pytest.approx(0.0)
+    # the blend: gap 0.75 m (halfway between 0.5 and 1.0) regulates on 5 − 0.5 = 4.5 m
+    assert e_hf(4.25) == pytest.approx(0.5)
+    # continuous at gap = tol and at gap = 2·tol
+    assert e_hf(4.5 - 1e-9) == pytest.approx(0.0, abs=1e-6)
+    assert e_hf(4.0 + 1e-9) == pytest.approx(1.0, abs=1e-6)
+    # never nearer than the evidence + the tolerance (the old rule): e_hf ≥ δh − d_near − tol
+    for d_near in np.linspace(0.5, 5.0, 46):
+        assert e_hf(float(d_near)) >= 5.0 - d_near - 0.5 - 1e-9
     f = HorizontalFollower(cfg)
     u, _, ok = f.regulate(Est(d=5.0, d_near=3.9), 0.1)
-    # regulated on 3.9 + 0.5 = 4.4 m: 0.6 m too close, surge back, no sway
-    assert f.e_hf == pytest.approx(0.6)
-    assert u == pytest.approx(-cfg.surge_kp * 0.6 - cfg.surge_ki * 0.06, rel=1e-6)
+    # gap 1.1 m ≥ 2·tol: regulated on 3.9 m, 1.1 m too close, surge back at the PI's
+    # saturation, no sway
+    assert f.e_hf == pytest.approx(1.1)
+    assert u == pytest.approx(-cfg.surge_max_mps)
     assert not ok
 
 

@@ -279,3 +279,37 @@ def test_nearest_evidence_from_sure_cells_ignores_single_outlier_returns(
     else:
         assert sure.d_near == pytest.approx(sure_reads, abs=0.2)
     assert sure.d == every.d  # the line fit is the same
+
+
+SUPPORT = (math.sqrt(3.0) * MappingConfig().resolution_m, 2.0 * math.radians(1.8))
+
+
+@pytest.mark.parametrize("protrusion", [False, True])
+def test_nearest_evidence_needs_a_neighbouring_cell_not_a_lone_echo(protrusion):
+    """Spurious echoes (a sonar's outliers: one return at a random range, a lone cell in the
+    water) against a wall 5 m ahead mapped for 2 s after a map reset, every cell of it hit
+    once: d_near from every cell reads an echo; with the support rule (another occupied
+    cell within the spacing of neighbouring beams at that range) it reads the wall, and a
+    block sticking out to 3.5 m, also seen once, still reads as the protrusion it is."""
+    from auvcover.sensors import SonarBatch
+
+    parts = [box((1.0, 60.0, 40.0), (5.5, 0.0, 0.0))]
+    if protrusion:
+        parts.append(box((1.5, 0.6, 40.0), (4.25, -0.2, 0.0)))
+    world = World(trimesh.util.concatenate(parts), None)
+    pose = np.zeros(4)
+    lmap = map_static(world, pose, 2.0)
+    # four echoes to starboard, where the sweep has not yet passed (unknown cells: one
+    # return makes them occupied), > 0.6 m from each other and > 1 m before any surface
+    b = np.radians([0.0, 10.0, 20.0, 30.0])
+    r = np.array([1.6, 2.6, 1.8, 2.8])
+    poses = np.tile(pose, (4, 1))
+    lmap.insert(SonarBatch(np.full(4, 2.0), b, r, poses, poses, "horizontal"))
+    lmap.flush()
+    every = ProfileEstimator("horizontal", 5.0, VEH, EST).update(lmap, pose, 2.0)["front"]
+    supported = ProfileEstimator("horizontal", 5.0, VEH, EST, support_m=SUPPORT).update(
+        lmap, pose, 2.0
+    )["front"]
+    assert every.d_near < 3.4  # an echo
+    assert supported.d_near == pytest.approx(3.5 if protrusion else 4.9, abs=0.2)
+    assert supported.d == every.d  # the line fit is the same

@@ -382,6 +382,32 @@ def test_a_stalled_follower_flies_the_path_past_the_stall():
     assert [k for k, _ in ex.events][-1] == "path_end" and ex.behaviour == "follow"
 
 
+def test_a_front_detection_flickering_in_place_is_a_stall():
+    """The front detection comes and goes every second at one place (piles seen edge-on):
+    each loss flies the path (path_start, recovery), each detection hands back to the
+    follower (path_end). The stall window runs on across these switches, so after
+    stall_s without progress the vehicle flies the path past the place (reason stalled),
+    where restarting the window at each switch never found it stalled."""
+    m = _circle_mission()
+    cfg = m.executor
+    ex = CoverageExecutor(m)
+    t0 = _start_following(ex)
+    eta = _start_pose(m.plan.loops[0])
+    seen = {"front": Est(d=5.0), "right": Est(detected=False)}
+    blind = {"front": Est(detected=False), "right": Est(detected=False)}
+    t, k = t0, 0
+    while t < t0 + 3.0 * cfg.stall_s:
+        t += 0.5
+        k += 1
+        ex.step(t, 0.5, eta, seen if (k // 2) % 2 else blind)
+        reasons = [d["reason"] for kind, d in ex.events if kind == "path_start"]
+        if "stalled" in reasons:
+            break
+    assert reasons.count("recovery") >= 10  # it did flicker
+    assert reasons[-1] == "stalled"
+    assert t == pytest.approx(t0 + cfg.stall_s, abs=1.01)
+
+
 def test_a_follower_moving_at_the_sway_speed_never_stalls():
     m = _circle_mission(laps=1)
     ex = CoverageExecutor(m)
