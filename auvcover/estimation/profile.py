@@ -311,25 +311,39 @@ class ProfileEstimator:
         if far.any():
             inside[idx[order[far]]] = False
 
+    def _rank_among(self, v: np.ndarray, order: np.ndarray, passing) -> float:
+        """The ``near_percentile`` rank of all the distances ``v`` (n,), counted nearest first
+        among the cells that pass a test: ``passing(start, stop)`` gives the positions
+        (relative to ``start``) of the cells ``order[start:stop]`` that pass, ``order`` (n,)
+        the cells sorted by distance. Only the nearest cells are tested, in chunks of twice
+        the rank. NaN when too few pass."""
+        n = len(v)
+        k = min(n - 1, int(self.cfg.near_percentile / 100.0 * n))
+        found, start, step = 0, 0, 2 * (k + 1)
+        while start < n:
+            stop = min(n, start + step)
+            ok = passing(start, stop)
+            if found + len(ok) > k:
+                return float(v[order[start + ok[k - found]]])
+            found += len(ok)
+            start = stop
+        return math.nan
+
     def _confirmed_near(
         self, local_map: LocalMap, eta: np.ndarray, body: np.ndarray, v: np.ndarray
     ) -> float:
         """The nearest evidence from cells at least ``near_min_occupancy`` sure: the
         ``near_percentile`` rank of all the region's cells, counted among the sure ones
         nearest first (only the nearest cells' occupancy is read: a few tree look-ups)."""
-        k = min(len(v) - 1, int(self.cfg.near_percentile / 100.0 * len(v)))
         order = np.argsort(v, kind="stable")
         rt = yaw_rotation(float(eta[3]))
-        found, start, step = 0, 0, 2 * (k + 1)
-        while start < len(order):
-            idx = order[start : start + step]
-            ned = np.asarray(eta[:3], dtype=float) + body[idx] @ rt.T
-            sure = np.flatnonzero(local_map.occupancy(ned) >= self.cfg.near_min_occupancy)
-            if found + len(sure) > k:
-                return float(v[idx[sure[k - found]]])
-            found += len(sure)
-            start += step
-        return math.nan
+        origin = np.asarray(eta[:3], dtype=float)
+
+        def sure(start: int, stop: int) -> np.ndarray:
+            ned = origin + body[order[start:stop]] @ rt.T
+            return np.flatnonzero(local_map.occupancy(ned) >= self.cfg.near_min_occupancy)
+
+        return self._rank_among(v, order, sure)
 
     def _supported_near(self, body: np.ndarray, v: np.ndarray) -> float:
         """The nearest evidence from cells with support: the ``near_percentile`` rank of all
@@ -337,29 +351,23 @@ class ProfileEstimator:
         nearest first among the cells that have another occupied cell of the region within
         the spacing of neighbouring beams at their range (:attr:`support_m`). A surface is
         hit by neighbouring beams; a spurious echo is a lone cell in the water."""
-        n = len(v)
-        k = min(n - 1, int(self.cfg.near_percentile / 100.0 * n))
         order = np.argsort(v, kind="stable")
         vs, ps = v[order], body[order]
         c0, step = self.support_m
-        rho = c0 + step * np.sqrt((ps * ps).sum(axis=1))
-        found, m = 0, 2 * (k + 1)
-        start = 0
-        while start < n:
-            stop = min(n, start + m)
-            # every cell within reach of the candidates [start, stop) along v
-            reach = float(rho[start:stop].max())
+
+        def supported(start: int, stop: int) -> np.ndarray:
+            cand = ps[start:stop]
+            rho = c0 + step * np.sqrt((cand * cand).sum(axis=1))
+            # every cell within reach of the candidates along v
+            reach = float(rho.max())
             lo = int(np.searchsorted(vs, vs[start] - reach, side="left"))
             hi = int(np.searchsorted(vs, vs[stop - 1] + reach, side="right"))
-            diff = ps[start:stop, None, :] - ps[None, lo:hi, :]
+            diff = cand[:, None, :] - ps[None, lo:hi, :]
             d2 = (diff * diff).sum(axis=2)
             d2[np.arange(stop - start), np.arange(start, stop) - lo] = np.inf  # itself
-            ok = np.flatnonzero(d2.min(axis=1) <= rho[start:stop] ** 2)
-            if found + len(ok) > k:
-                return float(vs[start + ok[k - found]])
-            found += len(ok)
-            start = stop
-        return math.nan
+            return np.flatnonzero(d2.min(axis=1) <= rho * rho)
+
+        return self._rank_among(v, order, supported)
 
     def update(self, local_map: LocalMap, eta: np.ndarray, t: float) -> dict[str, ProfileEstimate]:
         """Estimates of every region, recomputed when ``update_period_s`` has elapsed.
