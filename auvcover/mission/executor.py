@@ -95,7 +95,10 @@ Coverage missions (``type: coverage``), states and rules:
     is the one map of the whole loop the vehicle has; the loop's closure rules go on
     counting meanwhile. From an abandoned loop the vehicle first returns to the loop's end along its planned path
     (``way_back``), since the next transit, or the ascent after the last loop, was planned
-    from there.
+    from there. The way back is flown as a transit, with its stall check and retrace: the
+    one before the ascent too (a breakwater's blocked last loop was held on its way back by
+    the safety filter for 13 000 s, to the mission's timeout); its retrace ends where the
+    last approach began, the loop's start, and the ascent starts there.
 ``surface``
     After the last loop, rise vertically at transit speed holding the heading until the
     estimated depth is shallower than ``executor.surface_depth_m``, then ``done``. While a
@@ -372,7 +375,6 @@ class CoverageExecutor(Executor):
         self._path_recovery = hc.recovery == "path"
         self.loop_index = 0
         self._surface_heading = plan.loops[0].start_heading_rad
-        self._way_up = np.empty((0, 3))
         #: the navigation estimate's track since the last approach began (TRAIL_STEP_M apart)
         self._trail: list[tuple[float, float, float]] = []
         self._retracing = False
@@ -449,14 +451,20 @@ class CoverageExecutor(Executor):
         back = np.asarray(self._trail[::-1], dtype=float)
         if len(back) > 2:
             back = np.asarray(shapely.simplify(shapely.LineString(back), 0.25).coords)
-        # the planned waypoints still to fly that are not the way back along the path
-        planned = self._waypoints(self.loop_index)
-        rest = planned[1:] if len(planned) > 1 else planned
+        if self.state == "surface":
+            # the way back before the ascent: the retraced track ends where the last
+            # approach began, the last loop's start, which a closed loop ends at too
+            rest = np.empty((0, 3))
+        else:
+            # the planned waypoints still to fly that are not the way back along the path
+            planned = self._waypoints(self.loop_index)
+            rest = planned[1:] if len(planned) > 1 else planned
         self._wp = np.vstack([back, rest])
         self._wp_i = 0
         self._retracing = True
         self._transit_window.restart(t, (math.inf, 0))
-        self.events.append(("transit_blocked", {"loop": self.loop_index, "retrace": len(back)}))
+        loop = self.loop_index if self.state != "surface" else len(self.plan.loops) - 1
+        self.events.append(("transit_blocked", {"loop": loop, "retrace": len(back)}))
         return True
 
     def _transit(self, t: float, dt: float, eta: np.ndarray, est: dict[str, Any]) -> np.ndarray:
@@ -858,20 +866,30 @@ class CoverageExecutor(Executor):
             self.loop_index = -1
             self._clear_following()
             # the ascent, like the next transit, was planned from the loop's end: an
-            # abandoned last loop goes back there along its path first
-            self._way_up = way_back if way_back is not None else np.empty((0, 3))
-            if len(self._way_up):
-                self.events.append(("way_back", {"waypoints": len(self._way_up)}))
+            # abandoned last loop goes back there along its path first, a transit with the
+            # transit's stall check and retrace
+            self._wp = way_back if way_back is not None else np.empty((0, 3))
+            self._wp_i = 0
+            self._retracing = False
+            self._transit_window.restart(t, (math.inf, 0))
+            if len(self._wp):
+                self.events.append(("way_back", {"waypoints": len(self._wp)}))
 
-    def _way_back_to_end(self, eta: np.ndarray) -> np.ndarray | None:
+    def _way_back_to_end(self, t: float, eta: np.ndarray) -> np.ndarray | None:
         """The setpoint along the remaining way-back waypoints before the ascent, or None
-        when they are done."""
-        while len(self._way_up):
-            target = self._way_up[0]
+        when they are done. Held on the way (less than ``stall_m`` closer to a waypoint in
+        ``stall_s``), it retraces the vehicle's own track like a held transit, and held
+        there too the mission is aborted (``transit_blocked``): a breakwater's blocked last
+        loop was held on its way back by the prior's margin for 13 000 s, to the mission's
+        timeout."""
+        while self._wp_i < len(self._wp):
+            if self._transit_stalled(t, eta) and not self._retrace(t, eta):
+                return np.zeros(4)
+            target = self._wp[self._wp_i]
             if np.linalg.norm(target - eta[:3]) > self.cfg.waypoint_tolerance_m:
                 self.behaviour = "transit"
                 return self._merge(self._goto(eta, target, self._speed, self._surface_heading))
-            self._way_up = self._way_up[1:]
+            self._wp_i += 1
         return None
 
     def _step(self, t: float, dt: float, eta: np.ndarray, estimates: dict[str, Any]) -> np.ndarray:
@@ -886,7 +904,7 @@ class CoverageExecutor(Executor):
         if st == "follow":
             return self._follow(t, dt, eta, estimates)
         if st == "surface":
-            sp = self._way_back_to_end(eta)
+            sp = self._way_back_to_end(t, eta)
             if sp is not None:
                 return sp
         return self._surface(eta, dt, estimates)

@@ -84,7 +84,7 @@ class ExecutorConfig:
     )
     stall_s: float = field(
         30.0,
-        doc="a following vehicle (navigation estimate) that has come along less than stall_m of planned path not yet seen this lap in this long is stalled (held by the safety filter against rock its sonar does not see, caught in a pocket, or going round what it has already followed; farther than Ω from the path, moving less than stall_m): it flies the loop's planned path (path_start, reason stalled); on the path, advancing less than stall_m along it in this long, it flies it stall_m farther out per stall, up to Ω (path_detour); stalled Ω out, it leaves the loop backwards along its path (loop_blocked); a transit as long less than stall_m closer to its waypoint retraces the vehicle's own track (transit_blocked)",
+        doc="a following vehicle (navigation estimate) that has come along less than stall_m of planned path not yet seen this lap in this long is stalled (held by the safety filter against rock its sonar does not see, caught in a pocket, or going round what it has already followed; farther than Ω from the path, moving less than stall_m): it flies the loop's planned path (path_start, reason stalled); on the path, advancing less than stall_m along it in this long, it flies it stall_m farther out per stall, up to Ω (path_detour); stalled Ω out, it leaves the loop backwards along its path (loop_blocked); a transit (or the way back to an abandoned last loop's end before the ascent) as long less than stall_m closer to its waypoint retraces the vehicle's own track (transit_blocked)",
         gt=0.0,
     )
     stall_m: float = field(

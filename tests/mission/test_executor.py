@@ -343,7 +343,7 @@ def test_abandoned_last_loop_goes_back_to_its_end_before_the_ascent():
     assert [k for k, _ in ex.events].count("way_back") == 1
     nu = ex.step(t0 + 1.1 * planned + 0.1, 0.1, eta, {})
     assert ex.behaviour == "transit" and abs(nu[2]) < 1e-6  # along the path, not up
-    way = ex._way_up.copy()
+    way = ex._wp.copy()
     assert np.hypot(*(way[-1, :2] - loop.path[-1])) < 1e-6  # ends at the loop's end
     for wp in way:  # the vehicle passes the waypoints in turn
         nu = ex.step(t0 + 1.1 * planned + 0.2, 0.1, np.append(wp, 0.0), {})
@@ -470,7 +470,7 @@ def test_stalled_omega_out_the_loop_is_blocked_and_left_the_way_it_came():
     assert offsets == [1.0, 2.0, 3.0, 4.0, 5.0]
     assert kinds.index("loop_blocked") > kinds.index("path_detour")
     assert ex.state == "surface" and ex.completed_loops == 0
-    back = ex._way_up
+    back = ex._wp
     assert np.hypot(*(back[0, :2] - loop.path[150])) < 1e-6
     assert np.hypot(*(back[-1, :2] - loop.path[0])) < 1e-6
     # backwards: the polar angle of the waypoints goes the way the vehicle came
@@ -588,7 +588,7 @@ def test_a_lap_that_misses_its_start_gate_closes_once_the_whole_path_is_seen():
     # 3 m off the loop's end (> closure_radius_m): back there along the path before the
     # ascent, which, like a next transit, was planned from it
     assert "way_back" in [kind for kind, _ in ex.events]
-    assert np.hypot(*(ex._way_up[-1, :2] - m.plan.loops[0].path[-1])) < 1e-6
+    assert np.hypot(*(ex._wp[-1, :2] - m.plan.loops[0].path[-1])) < 1e-6
 
 
 def test_away_from_the_path_only_standing_still_is_a_stall():
@@ -615,3 +615,71 @@ def test_away_from_the_path_only_standing_still_is_a_stall():
     assert [d for kind, d in ex.events if kind == "path_start"] == [
         {"loop": 0, "reason": "stalled"}
     ]
+
+
+def test_a_way_back_held_before_the_ascent_retraces_the_track_then_aborts_if_held_again():
+    """The last loop is abandoned a third of the way round and its way back along the path
+    is held in place (the safety filter, against the prior's margin): after two stall windows
+    (the first sets the reference, as for a transit) the vehicle retraces its own track to where its approach began, like a held transit;
+    held there too, the mission aborts (transit_blocked) rather than wait at depth for the
+    mission's timeout (a breakwater run was held 13 000 s)."""
+    m = _circle_mission(loop_timeout_s=10.0, timeout_factor=1.0)
+    cfg = m.executor
+    ex = CoverageExecutor(m)
+    t0 = _start_following(ex)
+    seen = {"front": Est(d=5.0), "right": Est(detected=False)}
+    ang0 = math.atan2(ex._p0[1], ex._p0[0])
+    dt, t, arc = 0.5, t0, 0.0
+    while ex.state == "follow":
+        t += dt
+        arc += 0.1 * dt
+        ex.step(t, dt, _circle_pose(15.0, ang0 - arc / 15.0), seen)
+    assert ex.state == "surface" and "way_back" in [k for k, _ in ex.events]
+    assert arc == pytest.approx(m.plan.loops[0].length_m / 3, rel=0.2)
+    ex.events.clear()
+    held = _circle_pose(15.0, ang0 - arc / 15.0)
+    t_held = t
+    while ex.state == "surface" and not ex.events and t < t_held + 4 * cfg.stall_s:
+        t += dt
+        nu = ex.step(t, dt, held, {})
+        assert abs(nu[2]) < 1e-6  # not up from where it was abandoned
+    assert [k for k, _ in ex.events] == ["transit_blocked"]
+    # the window's first stall_s sets its reference, as for a transit
+    assert t - t_held == pytest.approx(2 * cfg.stall_s, abs=dt + 1e-9)
+    # back along the track flown, which lies on the circle, to where following began
+    back = ex._wp
+    assert np.allclose(np.hypot(*back[:, :2].T), 15.0, atol=0.05)
+    assert np.hypot(*(back[0, :2] - held[:2])) < 0.5
+    assert np.hypot(*(back[-1, :2] - np.asarray(ex._p0))) < 0.5
+    assert ex.state == "surface" and ex.behaviour == "transit"
+    while ex.state == "surface" and t < t_held + 6 * cfg.stall_s:
+        t += dt
+        ex.step(t, dt, held, {})
+    assert ex.state == "aborted" and ex.reason == "transit_blocked"
+    assert t - t_held == pytest.approx(4 * cfg.stall_s, abs=dt + 1e-9)
+
+
+def test_a_retraced_way_back_ends_in_the_ascent_where_the_loop_began():
+    """Held on the way back, the vehicle retraces its track; at its end (the loop's start,
+    where a closed loop ends) it rises."""
+    m = _circle_mission(loop_timeout_s=10.0, timeout_factor=1.0)
+    cfg = m.executor
+    ex = CoverageExecutor(m)
+    t0 = _start_following(ex)
+    seen = {"front": Est(d=5.0), "right": Est(detected=False)}
+    ang0 = math.atan2(ex._p0[1], ex._p0[0])
+    dt, t, arc = 0.5, t0, 0.0
+    while ex.state == "follow":
+        t += dt
+        arc += 0.1 * dt
+        ex.step(t, dt, _circle_pose(15.0, ang0 - arc / 15.0), seen)
+    held = _circle_pose(15.0, ang0 - arc / 15.0)
+    t_held = t
+    while "transit_blocked" not in [k for k, _ in ex.events] and t < t_held + 4 * cfg.stall_s:
+        t += dt
+        ex.step(t, dt, held, {})
+    for wp in ex._wp.copy():  # the vehicle passes the retraced waypoints in turn
+        t += dt
+        nu = ex.step(t, dt, np.append(wp, 0.0), {})
+    assert ex.behaviour == "surface" and nu[2] < 0.0
+    assert ex.state == "surface" and t < t0 + arc / 0.1 + 3 * cfg.stall_s
