@@ -34,6 +34,10 @@ _CACHE_SIZE = 4
 #: query near the vehicle needs one to four tiles; the budget holds about 12 MB of fcl
 TILE_FACES = 4096
 BUDGET_FACES = 20_480
+#: tiles used by this many most recent queries are kept built beyond the budget: the
+#: working set of a vehicle's queries (hull box, safety box, bottom beams) may span more
+#: tiles than the budget holds where a site's faces are dense (see :class:`MeshProximity`)
+RECENT_QUERIES = 16
 
 
 class MeshProximity:
@@ -62,6 +66,15 @@ class MeshProximity:
     bound exceeds the best distance found: the result is the whole mesh's minimum, exactly.
     A vehicle works within metres of itself, so one to four tiles answer a query; a mesh of
     no more than ``budget_faces`` is one tile, built at once.
+
+    **The working set.** The tiles used by the last ``recent_queries`` queries are kept
+    built beyond the budget (the least recently used goes only once it is older than
+    that): one step's queries (the hull box for the scoring, the safety filter's box, the
+    bottom beams' points) can need more tiles than the budget holds where a site's faces
+    are dense, and a strict budget then rebuilt tiles at every query (a pilings world:
+    5661 builds in 400 simulated s, 80 % of the run's time; 209 with the working set kept,
+    the log byte-identical). Memory is then bounded by what is near the vehicle, and falls
+    back to the budget once the queries move on.
     """
 
     def __init__(
@@ -71,6 +84,7 @@ class MeshProximity:
         *,
         tile_faces: int = TILE_FACES,
         budget_faces: int = BUDGET_FACES,
+        recent_queries: int = RECENT_QUERIES,
     ) -> None:
         try:
             import fcl
@@ -95,6 +109,10 @@ class MeshProximity:
         #: built tiles, the most recently used last: index -> fcl object
         self._built: OrderedDict[int, object] = OrderedDict()
         self._built_faces = 0
+        #: queries so far, and the query that last used each built tile
+        self._queries = 0
+        self._used: dict[int, int] = {}
+        self._recent = int(recent_queries)
         #: how many tile hierarchies were built (a measure of the cache's churn)
         self.builds = 0
         self._boxes: dict[tuple[float, float, float], object] = {}
@@ -103,6 +121,7 @@ class MeshProximity:
             self._tile(0)
 
     def _tile(self, i: int) -> object:
+        self._used[i] = self._queries
         obj = self._built.get(i)
         if obj is not None:
             self._built.move_to_end(i)
@@ -117,8 +136,12 @@ class MeshProximity:
         obj = self._built[i] = fcl.CollisionObject(model, fcl.Transform())
         self.builds += 1
         self._built_faces += len(f)
+        recent = self._queries - self._recent
         while self._built_faces > self._budget and len(self._built) > 1:
-            j, _ = self._built.popitem(last=False)
+            j = next(iter(self._built))
+            if self._used[j] > recent:
+                break  # the least recently used is in the working set: so are the others
+            del self._built[j]
             self._built_faces -= len(self.tiles[j])
         return obj
 
@@ -136,6 +159,7 @@ class MeshProximity:
         """The least distance from the fcl object ``obj`` to the tiles (and the nearest
         points of the best tile's query, in the library's frames)."""
         fcl = self._fcl
+        self._queries += 1
         best, points = np.inf, []
         order, bound = self._order(centre, radius)
         for i, b in zip(order.tolist(), bound.tolist(), strict=True):

@@ -36,7 +36,8 @@ def rough_site() -> trimesh.Trimesh:
 def test_tiled_distances_are_the_whole_meshs(rough_site):
     v, f = rough_site.vertices, rough_site.faces
     whole = MeshProximity(v, f, budget_faces=10**9)
-    tiled = MeshProximity(v, f, tile_faces=1024, budget_faces=4096)
+    # the budget strict (no working set kept beyond it): the cache's worst case
+    tiled = MeshProximity(v, f, tile_faces=1024, budget_faces=4096, recent_queries=0)
     assert len(whole.tiles) == 1 and len(tiled.tiles) >= 24
     # every face in exactly one tile, none above the tile size
     every = np.sort(np.concatenate(tiled.tiles))
@@ -79,6 +80,40 @@ def test_tiled_distances_are_the_whole_meshs(rough_site):
     dt, nt = tiled.nearest_points(pts)
     np.testing.assert_array_equal(dt, dw)
     np.testing.assert_allclose(np.linalg.norm(nt - pts, axis=1), dw, atol=1e-9)
+
+
+def test_a_working_set_wider_than_the_budget_is_kept_not_rebuilt(rough_site):
+    """A vehicle's queries in one step (hull box, safety box, bottom beams) may need more
+    tiles than the budget holds where faces are dense: a strict budget rebuilt tiles at
+    every query (a pilings world: 5661 builds in 400 s, 80 % of the run's time). Tiles
+    used by the last ``recent_queries`` queries stay built; the answers are the same, and
+    once the queries move on, what is built falls back to the budget."""
+    v, f = rough_site.vertices, rough_site.faces
+    places = [
+        (np.array([15.0, 12.0, 17.0]), 0.3),  # by a pile
+        (np.array([40.0, 27.0, 17.0]), 1.2),  # by the block
+        (np.array([5.0, 35.0, 18.0]), 0.0),  # over the seabed
+    ]
+    kw = dict(tile_faces=1024, budget_faces=2048)
+    strict = MeshProximity(v, f, recent_queries=0, **kw)
+    kept = MeshProximity(v, f, **kw)
+    for _ in range(20):
+        for p, yaw in places:
+            assert kept.box_distance(p, yaw, HALF)[0] == strict.box_distance(p, yaw, HALF)[0]
+        bottom = np.array([[10.0, 30.0, 19.0], [50.0, 5.0, 19.0]])
+        np.testing.assert_array_equal(
+            kept.nearest_points(bottom)[0], strict.nearest_points(bottom)[0]
+        )
+    needed = len(kept._built)
+    assert kept._built_faces > 2048  # the working set is wider than the budget
+    assert kept.builds == needed  # each of its tiles built once
+    assert strict.builds > 10 * needed  # rebuilt again and again
+    # the queries move on along the site's west edge: the old places' tiles are dropped
+    for n in np.linspace(2.0, 58.0, 60):
+        kept.box_distance(np.array([n, 2.0, 17.0]), 0.0, HALF)
+    recent = {i for i, q in kept._used.items() if q > kept._queries - kept._recent}
+    beyond = sum(len(kept.tiles[i]) for i in kept._built if i not in recent)
+    assert beyond <= 2048
 
 
 def test_a_small_mesh_is_one_tile_built_at_once(rough_site):
