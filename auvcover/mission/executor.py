@@ -454,16 +454,15 @@ class CoverageExecutor(Executor):
         if self.state == "surface":
             # the way back before the ascent: the retraced track ends where the last
             # approach began, the last loop's start, which a closed loop ends at too
-            rest = np.empty((0, 3))
+            loop, rest = len(self.plan.loops) - 1, np.empty((0, 3))
         else:
             # the planned waypoints still to fly that are not the way back along the path
-            planned = self._waypoints(self.loop_index)
+            loop, planned = self.loop_index, self._waypoints(self.loop_index)
             rest = planned[1:] if len(planned) > 1 else planned
         self._wp = np.vstack([back, rest])
         self._wp_i = 0
         self._retracing = True
         self._transit_window.restart(t, (math.inf, 0))
-        loop = self.loop_index if self.state != "surface" else len(self.plan.loops) - 1
         self.events.append(("transit_blocked", {"loop": loop, "retrace": len(back)}))
         return True
 

@@ -617,23 +617,33 @@ def test_away_from_the_path_only_standing_still_is_a_stall():
     ]
 
 
-def test_a_way_back_held_before_the_ascent_retraces_the_track_then_aborts_if_held_again():
-    """The last loop is abandoned a third of the way round and its way back along the path
-    is held in place (the safety filter, against the prior's margin): after two stall windows
-    (the first sets the reference, as for a transit) the vehicle retraces its own track to where its approach began, like a held transit;
-    held there too, the mission aborts (transit_blocked) rather than wait at depth for the
-    mission's timeout (a breakwater run was held 13 000 s)."""
+def _abandon_the_last_loop(dt: float) -> tuple[Mission, CoverageExecutor, float, float, float]:
+    """Follow the only loop at a third of the sway speed until its timeout abandons it (a
+    third of the way round); returns the mission, the executor, the time following began,
+    the time now and the arc followed [m]."""
     m = _circle_mission(loop_timeout_s=10.0, timeout_factor=1.0)
-    cfg = m.executor
     ex = CoverageExecutor(m)
     t0 = _start_following(ex)
     seen = {"front": Est(d=5.0), "right": Est(detected=False)}
     ang0 = math.atan2(ex._p0[1], ex._p0[0])
-    dt, t, arc = 0.5, t0, 0.0
+    t, arc = t0, 0.0
     while ex.state == "follow":
         t += dt
         arc += 0.1 * dt
         ex.step(t, dt, _circle_pose(15.0, ang0 - arc / 15.0), seen)
+    return m, ex, t0, t, arc
+
+
+def test_a_way_back_held_before_the_ascent_retraces_the_track_then_aborts_if_held_again():
+    """The last loop is abandoned a third of the way round and its way back along the path
+    is held in place (the safety filter, against the prior's margin): after two stall
+    windows (the first sets the reference, as for a transit) the vehicle retraces its own
+    track to where its approach began, like a held transit; held there too, the mission aborts (transit_blocked) rather than wait at depth for the
+    mission's timeout (a breakwater run was held 13 000 s)."""
+    dt = 0.5
+    m, ex, t0, t, arc = _abandon_the_last_loop(dt)
+    cfg = m.executor
+    ang0 = math.atan2(ex._p0[1], ex._p0[0])
     assert ex.state == "surface" and "way_back" in [k for k, _ in ex.events]
     assert arc == pytest.approx(m.plan.loops[0].length_m / 3, rel=0.2)
     ex.events.clear()
@@ -662,17 +672,10 @@ def test_a_way_back_held_before_the_ascent_retraces_the_track_then_aborts_if_hel
 def test_a_retraced_way_back_ends_in_the_ascent_where_the_loop_began():
     """Held on the way back, the vehicle retraces its track; at its end (the loop's start,
     where a closed loop ends) it rises."""
-    m = _circle_mission(loop_timeout_s=10.0, timeout_factor=1.0)
+    dt = 0.5
+    m, ex, t0, t, arc = _abandon_the_last_loop(dt)
     cfg = m.executor
-    ex = CoverageExecutor(m)
-    t0 = _start_following(ex)
-    seen = {"front": Est(d=5.0), "right": Est(detected=False)}
     ang0 = math.atan2(ex._p0[1], ex._p0[0])
-    dt, t, arc = 0.5, t0, 0.0
-    while ex.state == "follow":
-        t += dt
-        arc += 0.1 * dt
-        ex.step(t, dt, _circle_pose(15.0, ang0 - arc / 15.0), seen)
     held = _circle_pose(15.0, ang0 - arc / 15.0)
     t_held = t
     while "transit_blocked" not in [k for k, _ in ex.events] and t < t_held + 4 * cfg.stall_s:
