@@ -142,6 +142,9 @@ RETIRED_KEYS = {
     "executor.back_off_s": "the back-off along the true clearance was an oracle and is gone; "
     "the safety section's filter keeps the hull clear from what the vehicle senses "
     "(delete this line)",
+    "control.horizontal.side_memory_s": "the 90° turn uses the right region's fresh "
+    "estimate only (the paper's rule); re-measured with the safety filter in place, the "
+    "side-wall memory was no longer needed (docs/design.md) (delete this line)",
     "safety.prior_retreat_m": "the prior is now registered to the bottom-looking beams "
     "(safety.prior_register) and pushes back like sensed rock, from anywhere inside its "
     "keep-out (delete this line)",

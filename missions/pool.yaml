@@ -106,7 +106,6 @@ control:
     yaw_rate_max_degps: 12.0
     turn_tolerance_deg: 3.0
     turn_lead_s: 1.2  # = vehicle.sway_tau_s: the sway coasts ~0.36 m while stopping; turn so as to stop at δh from the side wall
-    side_memory_s: 8.0
     lost_slope_deg: 50.0
   vertical:
     offset_m: 2.0

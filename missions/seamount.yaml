@@ -106,7 +106,6 @@ control:
     yaw_rate_max_degps: 12.0
     turn_tolerance_deg: 3.0
     turn_lead_s: 0.0
-    side_memory_s: 8.0
     lost_slope_deg: 50.0
   vertical:
     offset_m: 2.0

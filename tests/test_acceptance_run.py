@@ -150,10 +150,10 @@ def test_cirs_pool_two_laps(cirs_tank_obj, repo, tmp_path):
 def test_shipped_pool_mission_two_laps(repo, tmp_path, seed):
     """The same acceptance on missions/pool.yaml as shipped (bathymetry/pool.obj blueprint).
 
-    Seeds 14, 19, 24, 26 and 27 are the five of 0-29 that collided before the side-wall
-    memory (``control.horizontal.side_memory_s``): the side wall seen once, then lost from
-    the right region for a sonar sweep. Seeds 14 and 27 then drove through the wall (the
-    back-off was not renewed) and never closed the loop."""
+    Seeds 14, 19, 24, 26 and 27 are the five of 0-29 that collided under the oracle back-off
+    before the (since retired) side-wall memory: the side wall seen once, then lost from
+    the right region for a sonar sweep. The safety filter and the paper's fresh-estimate
+    turn now fly them without it."""
     m = load_mission(repo / "missions" / "pool.yaml")
     _check_pool_two_laps(m, tmp_path / "pool.mcap", seed)
 

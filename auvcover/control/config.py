@@ -43,15 +43,6 @@ class HorizontalConfig:
         "rule). [s]",
         ge=0.0,
     )
-    side_memory_s: float = field(
-        8.0,
-        doc="after the right region loses a profile to starboard, its last distance, "
-        "shortened by the sway commanded since, still triggers the 90° turn for this long: "
-        "the scanning sonar looks to starboard once per sweep (two sector periods, 8 s at "
-        "the defaults) and the cells of a side wall seen ahead leave the hull-long region "
-        "when the vehicle surges back; 0 uses fresh detections only (the paper's rule) [s]",
-        ge=0.0,
-    )
     lost_slope_deg: float = field(
         50.0,
         doc="a front fit steeper than this is not a frontal profile (the wall ends at a convex "

@@ -12,18 +12,9 @@ Rules, in the order they are checked each step:
    A right-region fit ``y = a·x + b`` steeper than ``lost_slope_deg`` does not count: it is
    the wall *ahead* seen edge-on (when δh is small next to the hull, as in a 1.5 m pool
    run, the front wall's cells reach into the right region), not a wall to starboard.
-   **(choice)** A side wall stays in mind for ``side_memory_s`` after the right region
-   stops detecting it: its last d̂, shortened by the sway commanded since, still triggers
-   the turn. The scanning sonar looks to starboard once per sweep, and the few cells of
-   a side wall seen ahead of the beam leave the hull-long region as soon as the vehicle
-   surges back a little; without the memory the vehicle swayed on blind for a whole
-   sweep (measured in the pool, seed 14: the wall seen at 2.36 m, next seen at 0.60 m,
-   then a collision). Only detections made while following are remembered (on the CIRS
-   mesh, seed 10, a detection during a turn, 3.2 m to starboard, triggered a needless turn
-   4.6 s later), and the memory is dropped when a turn or a recovery starts, when the
-   heading has turned by more than ``slope_tolerance_deg`` since, or when the right region
-   detects a non-lateral profile (at Ω = 3 m on the seamount, cone returns of the flank
-   below, remembered through a 60° yaw, triggered two needless turns).
+   Only the right region's fresh estimate counts (the paper's rule). An earlier side-wall
+   memory, which carried the last d̂ by the sway for a sonar sweep, changed no run of the
+   distribution once the safety filter existed, and is gone (docs/design.md).
 2. **Recovery** (``recovery``): if the *front* region does not detect a profile, or its fit
    is steeper than ``lost_slope_deg`` (|atan a| — at a convex 90° corner the wall ends and the
    region sees the next face edge-on, which is no frontal profile), **(choice)** or its cells
@@ -136,7 +127,7 @@ class HorizontalFollower:
         self._rec_swept = 0.0
         self._rec_end_t = -math.inf
         self._last_psi = 0.0
-        self._forget_side()
+        self._side_d = math.nan  # the right region's lateral d̂ this step (NaN: none)
         self.e_hf = float("nan")
         self.slope = float("nan")
 
@@ -177,42 +168,6 @@ class HorizontalFollower:
         next to the hull), not a wall to the right: it must not trigger the 90° turn."""
         return bool(right.detected) and abs(right.a) <= self._lost_slope
 
-    def _forget_side(self) -> None:
-        self._side_d = math.nan  # the remembered side wall's distance, swayed since
-        self._side_t = -math.inf  # when the right region last detected it
-        self._side_carry = False  # detected while following: may be carried by the sway
-        self._side_psi = 0.0  # the heading it was detected at
-
-    def _remember_side(self, right: EstimateLike, psi: float, dt: float, t: float) -> None:
-        """Refresh the side wall from a lateral right estimate, else carry it by the sway
-        commanded, while the geometry it was seen in holds: following (in a turn or a
-        recovery circle the right region sweeps over other walls), the heading within
-        ``slope_tolerance_deg`` of the heading it was seen at, and the right region seeing
-        nothing else (a steep fit there is the wall ahead: the corner is no longer where
-        it was remembered)."""
-        following = self.mode == FOLLOW
-        if self.lateral(right):
-            self._side_d = float(right.d)
-            self._side_t = t
-            self._side_psi = psi
-            self._side_carry = following
-        elif (
-            following
-            and self._side_carry
-            and not right.detected
-            and t - self._side_t <= self.cfg.side_memory_s
-            and abs(wrap_angle(psi - self._side_psi)) <= self._slope_tol
-        ):
-            self._side_d -= self._v_cmd * dt
-        else:
-            self._forget_side()
-
-    def side_distance(self) -> float:
-        """The distance [m] to the wall to starboard: the right region's d̂, or within
-        ``side_memory_s`` of its last detection that d̂ less the sway commanded since; NaN
-        when no side wall is known."""
-        return self._side_d
-
     def wall_to_starboard(self) -> bool:
         """A profile to starboard closer than δh (+ ``turn_lead_s`` × the commanded sway):
         the concave corner the 90° turn is for."""
@@ -242,7 +197,7 @@ class HorizontalFollower:
         -------
         Setpoint with u, v, r (w is left to the depth hold).
         """
-        self._remember_side(right, psi, dt, t)
+        self._side_d = float(right.d) if self.lateral(right) else math.nan
         if self.mode == TURN90:
             err = wrap_angle(self._turn_target - psi)
             self._v_cmd = 0.0
@@ -281,22 +236,17 @@ class HorizontalFollower:
         if self.wall_to_starboard():
             self.mode = TURN90
             self._turn_target = wrap_angle(psi + 0.5 * math.pi)
-            detail: dict[str, Any] = {"right_d_m": round(self._side_d, 3)}
-            if self._side_t < t:
-                detail["remembered_s"] = round(t - self._side_t, 2)
-            self.events.append(("turn90", detail))
-            self._forget_side()
+            self.events.append(("turn90", {"right_d_m": round(self._side_d, 3)}))
             return Setpoint(0.0, 0.0, float("nan"), self._turn_rate, TURN90)
         if not self.frontal(front):
             self.mode = RECOVERY
-            self._forget_side()
             # re-entered before the circle could sweep its minimum sector again: the same
             # corner, whose front detection flickered; the sweep goes on from where it was
             resume = t - self._rec_end_t < self._rec_min * self.offset_m / self.cfg.sway_speed_mps
             if not resume:
                 self._rec_swept = 0.0
             self._last_psi = psi
-            detail = {"reason": "not_frontal" if front.detected else "undetected"}
+            detail: dict[str, Any] = {"reason": "not_frontal" if front.detected else "undetected"}
             if resume:  # the same recovery: counted once (recovery_start), resumed here
                 detail["swept_deg"] = round(math.degrees(self._rec_swept), 1)
             self.events.append(("recovery_resume" if resume else "recovery_start", detail))

@@ -89,13 +89,16 @@ def test_describe_lists_every_leaf():
     [
         ("executor", "back_off_s", "oracle"),
         ("safety", "prior_retreat_m", "registered to the bottom-looking beams"),
+        ("control.horizontal", "side_memory_s", "fresh estimate only"),
     ],
 )
 def test_a_retired_key_says_what_replaced_it_and_where(tmp_path, section, key, says):
     """A mission written by an older `auvcover plan` names a key that is gone: one error
     at mission.yaml:SECTION.KEY saying why, and to delete the line."""
     path = tmp_path / "mission.yaml"
-    path.write_text(f"schema: auvcover/mission/1\nname: old\n{section}:\n  {key}: 0.3\n")
+    nested = "".join(f"{'  ' * i}{part}:\n" for i, part in enumerate(section.split(".")))
+    indent = "  " * (section.count(".") + 1)
+    path.write_text(f"schema: auvcover/mission/1\nname: old\n{nested}{indent}{key}: 0.3\n")
     with pytest.raises(MissionError) as exc:
         load_mission(path)
     text = str(exc.value)

@@ -58,51 +58,20 @@ def test_turn_lead_fires_at_the_stopping_distance_of_the_sway():
     assert g.mode == FOLLOW
 
 
-def test_side_wall_memory_carries_the_last_right_distance_by_the_sway():
-    # the pool, seed 14: the side wall is seen at 2.36 m, then its few cells leave the
-    # right region; the sonar looks to starboard again only a sweep later
+def test_only_a_fresh_right_estimate_turns():
+    # the paper's rule: a side wall seen once at 2.4 m, then lost from the right region
+    # while the vehicle sways on, triggers no turn (the retired side-wall memory turned
+    # here at 3 s, 0.9 m of sway at 0.3 m/s later); a fresh detection inside δh does
     cfg = HorizontalConfig(offset_m=1.5, sway_speed_mps=0.3)
     f = HorizontalFollower(cfg)
-    f.step(Est(d=1.5), Est(d=2.4), 0.0, 0.1, 0.0)  # sways at 0.3 m/s
-    assert f.mode == FOLLOW and f.side_distance() == 2.4
-    t, turned_at = 0.0, None
-    while t < 6.0 and turned_at is None:
-        t = round(t + 0.1, 1)
-        f.step(Est(d=1.5), NONE, 0.0, 0.1, t)
-        if f.mode == TURN90:
-            turned_at = t
-    # 0.9 m of sway to reach δh 1.5 m at 0.3 m/s: 3 s
-    assert turned_at is not None and abs(turned_at - 3.0) <= 0.11
-    kind, detail = f.events[-1]
-    assert kind == "turn90" and detail["right_d_m"] < 1.5
-    assert abs(detail["remembered_s"] - turned_at) < 1e-9
-    assert math.isnan(f.side_distance())  # the wall is ahead now: forgotten
-
-
-def test_side_wall_memory_expires_and_can_be_disabled():
-    for memory_s in (2.0, 0.0):
-        f = HorizontalFollower(HorizontalConfig(offset_m=1.5, side_memory_s=memory_s))
-        f.step(Est(d=1.5), Est(d=2.4), 0.0, 0.1, 0.0)
-        for k in range(1, 60):
-            f.step(Est(d=1.5), NONE, 0.0, 0.1, 0.1 * k)
-        # 2 s of sway bring it to 1.8 m only, then it is forgotten; 0 remembers nothing
-        assert f.mode == FOLLOW and math.isnan(f.side_distance())
-        assert not [e for e in f.events if e[0] == "turn90"]
-
-
-def test_a_side_wall_seen_while_turning_is_not_remembered():
-    # the CIRS mesh, seed 10: in a 90° turn the right region swept over a wall 3.2 m to
-    # starboard; carried by the sway it would trigger a needless turn 4.6 s later
-    f = HorizontalFollower(HorizontalConfig(offset_m=1.5, turn_lead_s=1.2))
-    f.step(Est(d=1.5), Est(d=1.4), 0.0, 0.1, 0.0)
-    assert f.mode == TURN90
-    f.step(Est(d=1.5), Est(d=3.2), 0.0, 0.1, 0.1)  # turning: fresh only
-    assert f.side_distance() == 3.2
-    f.step(Est(d=1.5), NONE, 0.5 * math.pi, 0.1, 0.2)  # the turn ends: follow, swaying
-    assert f.mode == FOLLOW and math.isnan(f.side_distance())
-    for k in range(3, 100):
-        f.step(Est(d=1.5), NONE, 0.5 * math.pi, 0.1, 0.1 * k)
-    assert f.mode == FOLLOW and sum(e[0] == "turn90" for e in f.events) == 1
+    sp = f.step(Est(d=1.5), Est(d=2.4), 0.0, 0.1, 0.0)
+    assert f.mode == FOLLOW and sp.v == 0.3
+    for k in range(1, 61):
+        sp = f.step(Est(d=1.5), NONE, 0.0, 0.1, 0.1 * k)
+        assert f.mode == FOLLOW and sp.v == 0.3
+    assert not [e for e in f.events if e[0] == "turn90"]
+    f.step(Est(d=1.5), Est(d=1.45), 0.0, 0.1, 6.2)
+    assert f.mode == TURN90 and f.events[-1] == ("turn90", {"right_d_m": 1.45})
 
 
 def test_a_recovery_re_entered_at_once_goes_on_with_its_sweep():
