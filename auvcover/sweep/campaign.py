@@ -89,10 +89,14 @@ def connect(workers: int | None = None, scheduler: str | None = None) -> tuple[A
         n_workers=n,
         threads_per_worker=1,
         processes=True,
-        dashboard_address=None,
+        # the scheduler serves HTTP routes even without a dashboard, on 8787 unless told:
+        # any free port, so that a second sweep at once does not warn of a taken port
+        dashboard_address=":0",
         worker_dashboard_address=None,
         scheduler_port=0,
-        silence_logs=logging.ERROR,
+        # a worker that loses the scheduler while the cluster shuts down logs a traceback
+        # at ERROR; a run lost with its worker is already that run's error row
+        silence_logs=logging.CRITICAL,
     )
     return distributed.Client(cluster), cluster
 

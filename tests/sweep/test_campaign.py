@@ -181,3 +181,33 @@ def test_ctrl_c_keeps_the_finished_rows(tiny, client):
     res = run_campaign(c, client=client, resume=True)
     assert (res.ran, res.skipped) == (2, 2)
     assert [r["seed"] for r in res.rows] == [0, 1, 2, 3]
+
+
+def test_a_second_local_cluster_at_once_does_not_warn_of_a_taken_port():
+    """Two sweeps at once (a CI script's parallel jobs): the scheduler's HTTP routes take
+    any free port, not Dask's default 8787, so the second one prints no port warning."""
+    import socket
+    import warnings
+
+    from auvcover.sweep.campaign import connect
+
+    held = socket.socket()
+    held.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        held.bind(("", 8787))
+        held.listen()
+    except OSError:
+        pass  # 8787 is taken already: the same case
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            client, cluster = connect(workers=1)
+            try:
+                assert client.submit(sum, [1, 2]).result(timeout=60) == 3
+            finally:
+                client.close()
+                cluster.close()
+        said = [str(w.message) for w in caught if "already in use" in str(w.message)]
+        assert said == []
+    finally:
+        held.close()
