@@ -13,8 +13,9 @@ Rules, in the order they are checked each step:
    the wall *ahead* seen edge-on (when δh is small next to the hull, as in a 1.5 m pool
    run, the front wall's cells reach into the right region), not a wall to starboard.
    Only the right region's fresh estimate counts (the paper's rule). An earlier side-wall
-   memory, which carried the last d̂ by the sway for a sonar sweep, changed no run of the
-   distribution once the safety filter existed, and is gone (docs/design.md).
+   memory, which carried the last d̂ by the sway for a sonar sweep, is gone: with the
+   safety filter in place, 220 of 224 held-out runs flew the same without it and the
+   distribution did not change (docs/design.md).
 2. **Recovery** (``recovery``): if the *front* region does not detect a profile, or its fit
    is steeper than ``lost_slope_deg`` (|atan a| — at a convex 90° corner the wall ends and the
    region sees the next face edge-on, which is no frontal profile), **(choice)** or its cells
@@ -127,7 +128,6 @@ class HorizontalFollower:
         self._rec_swept = 0.0
         self._rec_end_t = -math.inf
         self._last_psi = 0.0
-        self._side_d = math.nan  # the right region's lateral d̂ this step (NaN: none)
         self.e_hf = float("nan")
         self.slope = float("nan")
 
@@ -168,11 +168,11 @@ class HorizontalFollower:
         next to the hull), not a wall to the right: it must not trigger the 90° turn."""
         return bool(right.detected) and abs(right.a) <= self._lost_slope
 
-    def wall_to_starboard(self) -> bool:
-        """A profile to starboard closer than δh (+ ``turn_lead_s`` × the commanded sway):
-        the concave corner the 90° turn is for."""
+    def wall_to_starboard(self, right: EstimateLike) -> bool:
+        """The right region holds a lateral profile closer than δh (+ ``turn_lead_s`` × the
+        commanded sway): the concave corner the 90° turn is for."""
         turn_at = self.offset_m + self.cfg.turn_lead_s * self._v_cmd
-        return self._side_d < turn_at
+        return self.lateral(right) and float(right.d) < turn_at
 
     def _circle(self) -> Setpoint:
         """The recovery circle's setpoint: sway Vy round a centre δh ahead."""
@@ -197,7 +197,6 @@ class HorizontalFollower:
         -------
         Setpoint with u, v, r (w is left to the depth hold).
         """
-        self._side_d = float(right.d) if self.lateral(right) else math.nan
         if self.mode == TURN90:
             err = wrap_angle(self._turn_target - psi)
             self._v_cmd = 0.0
@@ -210,7 +209,7 @@ class HorizontalFollower:
         elif self.mode == RECOVERY:
             self._rec_swept += abs(wrap_angle(psi - self._last_psi))
             self._last_psi = psi
-            wall_right = self.wall_to_starboard()
+            wall_right = self.wall_to_starboard(right)
             near = self.offset_m - self._dist_tol
             wall_ahead = self.frontal(front) and front.d < near
             if (
@@ -233,10 +232,10 @@ class HorizontalFollower:
                     )
                 return self._circle()
 
-        if self.wall_to_starboard():
+        if self.wall_to_starboard(right):
             self.mode = TURN90
             self._turn_target = wrap_angle(psi + 0.5 * math.pi)
-            self.events.append(("turn90", {"right_d_m": round(self._side_d, 3)}))
+            self.events.append(("turn90", {"right_d_m": round(float(right.d), 3)}))
             return Setpoint(0.0, 0.0, float("nan"), self._turn_rate, TURN90)
         if not self.frontal(front):
             self.mode = RECOVERY

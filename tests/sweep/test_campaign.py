@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import json
 import shlex
+import socket
+import warnings
 
 import pytest
 from typer.testing import CliRunner
@@ -12,6 +14,7 @@ from typer.testing import CliRunner
 from auvcover.cli import app
 from auvcover.errors import SweepError
 from auvcover.sweep import engine, run_campaign, write_outputs
+from auvcover.sweep.campaign import connect
 from auvcover.sweep.table import WALL_CLOCK_COLUMNS, ResultsTable
 
 
@@ -186,11 +189,6 @@ def test_ctrl_c_keeps_the_finished_rows(tiny, client):
 def test_a_second_local_cluster_at_once_does_not_warn_of_a_taken_port():
     """Two sweeps at once (a CI script's parallel jobs): the scheduler's HTTP routes take
     any free port, not Dask's default 8787, so the second one prints no port warning."""
-    import socket
-    import warnings
-
-    from auvcover.sweep.campaign import connect
-
     held = socket.socket()
     held.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
     try:
